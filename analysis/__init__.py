@@ -1,0 +1,1 @@
+"""Statistics half of the quinoa DEM calibration study (never imports yade)."""

@@ -1,0 +1,17 @@
+"""Every path of the project, derived from the repository root (never the working directory)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+ROOT: Path = Path(__file__).resolve().parents[1]
+YADE_SCRIPTS: Path = ROOT / "yade_scripts"
+DOE_TABLES: Path = ROOT / "doe_tables"
+RESULTS: Path = ROOT / "results"
+BENCHMARKS: Path = ROOT / "benchmarks"
+
+FACTORS_CSV: Path = DOE_TABLES / "factors.csv"
+MEASURED_CSV: Path = DOE_TABLES / "measured.csv"
+REPOSE_SCRIPT: Path = YADE_SCRIPTS / "repose.py"
+
+# Debian's python that sees yade (module form: opens no network port).
+YADE_PYTHON: Path = Path("/usr/bin/python3")
