@@ -15,3 +15,9 @@ REPOSE_SCRIPT: Path = YADE_SCRIPTS / "repose.py"
 
 # Debian's python that sees yade (module form: opens no network port).
 YADE_PYTHON: Path = Path("/usr/bin/python3")
+
+# Design tables written by ``python -m analysis design`` (committed).
+PB_CSV: Path = DOE_TABLES / "pb.csv"
+STEEPEST_CSV: Path = DOE_TABLES / "steepest.csv"
+BBD_CSV: Path = DOE_TABLES / "bbd.csv"
+VERIFY_CSV: Path = DOE_TABLES / "verify.csv"
