@@ -1,0 +1,296 @@
+"""PNG figures of the study's statistical stages.
+
+``python -m analysis figures STAGE TABLE.csv --response COL ... --out DIR``
+
+``screen``   (PB table, options as ``screen``)
+    ``pareto.png``: |standardised effect| (t with the dummy error, or effect/PSE when
+    the error has no df) per factor, sorted, with the two-sided t limit at ``--alpha``.
+``steepest`` (path table with a ``step`` column, else row order = step; ``--measured``)
+    ``steepest.png``: response and relative error to the measured value per step.
+``rsm``      (table and options as ``rsm``)
+    ``surface_<X>_<Y>.png`` for each interaction kept in the reduced model (surface
+    and contours, other factors at the design centre, like the paper's Fig. 6);
+    ``pred_vs_actual.png``; ``residuals.png`` (normal plot, residuals vs predicted,
+    externally studentized residuals and Cook's distance per run with their limits);
+    with ``--target``, ``target_trace.png``: the iso-line ŷ = target in each factor
+    pair's plane at the third factors' low/centre/high, and the chosen point.
+"""
+from __future__ import annotations
+
+import argparse
+from itertools import combinations
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only; never a window
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from scipy import stats  # noqa: E402
+
+from analysis import rsm as rsm_mod  # noqa: E402
+from analysis import screening  # noqa: E402
+from analysis.errors import InputError  # noqa: E402
+from analysis.paths import FACTORS_CSV  # noqa: E402
+from analysis.tables import numeric_column, parse_list, print_json, read_table  # noqa: E402
+
+
+def _save(fig: plt.Figure, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def pareto(result: dict, out: Path) -> Path:
+    """Pareto chart of standardised effects from a :func:`analysis.screening.screen` result.
+
+    Parameters
+    ----------
+    result
+        Screening result.
+    out
+        PNG path.
+
+    Returns
+    -------
+    pathlib.Path
+        ``out``.
+    """
+    eff = result["effects"]
+    use_t = result["error"]["df"] > 0
+    std = {s: (e["t"] if use_t else e["lenth_t"]) for s, e in eff.items()}
+    order = sorted(std, key=lambda s: abs(std[s]))
+    alpha = result["alpha"]
+    df = result["error"]["df"] if use_t else result["lenth"]["df"]
+    limit = stats.t.ppf(1 - alpha / 2, df)
+    fig, ax = plt.subplots(figsize=(6, 0.4 * len(order) + 1.5))
+    colours = ["tab:red" if std[s] > 0 else "tab:blue" for s in order]
+    ax.barh(order, [abs(std[s]) for s in order], color=colours)
+    ax.axvline(limit, color="k", ls="--", label=f"t limit, α={alpha:g} (df={df:g})")
+    ax.set_xlabel("|standardised effect| (" + ("effect / s.e., dummy error" if use_t else "effect / Lenth PSE") + ")")
+    ax.set_title(f"Pareto of effects on {result['response']} (red: positive, blue: negative)")
+    ax.legend(loc="lower right")
+    return _save(fig, out)
+
+
+def steepest_plot(step: np.ndarray, y: np.ndarray, measured: float, response: str, out: Path) -> Path:
+    """Response and relative error (%) per steepest-ascent step.
+
+    Parameters
+    ----------
+    step
+        Step numbers.
+    y
+        Response per step (e.g. degrees).
+    measured
+        Measured target value (same unit).
+    response
+        Axis label.
+    out
+        PNG path.
+
+    Returns
+    -------
+    pathlib.Path
+        ``out``.
+    """
+    rel = 100 * np.abs(y - measured) / abs(measured)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(step, y, "o-", color="tab:blue", label=response)
+    ax.axhline(measured, color="tab:blue", ls=":", label=f"measured {measured:g}")
+    ax.set_xlabel("step")
+    ax.set_ylabel(response, color="tab:blue")
+    ax2 = ax.twinx()
+    ax2.plot(step, rel, "s--", color="tab:red", label="relative error")
+    ax2.set_ylabel("relative error [%]", color="tab:red")
+    best = int(np.argmin(rel))
+    ax2.annotate("min", (step[best], rel[best]), textcoords="offset points", xytext=(0, 8), ha="center")
+    fig.legend(loc="upper left", bbox_to_anchor=(0.12, 0.88))
+    ax.set_title("Steepest ascent")
+    return _save(fig, out)
+
+
+def _grid_predict(fit: rsm_mod.ModelFit, i: int, j: int, base: np.ndarray, n: int = 41):
+    u = np.linspace(-1, 1, n)
+    gi, gj = np.meshgrid(u, u, indexing="ij")
+    pts = np.tile(base, (gi.size, 1))
+    pts[:, i], pts[:, j] = gi.ravel(), gj.ravel()
+    z = fit.predict(pts).reshape(gi.shape)
+    xi = fit.coding.centre[i] + fit.coding.half_range[i] * gi
+    xj = fit.coding.centre[j] + fit.coding.half_range[j] * gj
+    return xi, xj, z
+
+
+def surface(fit: rsm_mod.ModelFit, i: int, j: int, response: str, out: Path) -> Path:
+    """Response surface and contour plot of factors ``i`` and ``j``, the others at the centre."""
+    s = fit.coding.symbols
+    xi, xj, z = _grid_predict(fit, i, j, np.zeros(len(s)))
+    fig = plt.figure(figsize=(11, 4.5))
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    ax.plot_surface(xi, xj, z, cmap="viridis", linewidth=0, antialiased=True)
+    ax.set_xlabel(s[i]); ax.set_ylabel(s[j]); ax.set_zlabel(response)
+    ax2 = fig.add_subplot(1, 2, 2)
+    cs = ax2.contourf(xi, xj, z, levels=15, cmap="viridis")
+    ax2.contour(xi, xj, z, levels=15, colors="k", linewidths=0.4)
+    fig.colorbar(cs, ax=ax2, label=response)
+    ax2.set_xlabel(s[i]); ax2.set_ylabel(s[j])
+    others = [k for k in range(len(s)) if k not in (i, j)]
+    at = ", ".join(f"{s[k]}={fit.coding.centre[k]:.4g}" for k in others)
+    fig.suptitle(f"{s[i]}{s[j]} interaction" + (f" ({at})" if at else ""))
+    return _save(fig, out)
+
+
+def pred_vs_actual(fit: rsm_mod.ModelFit, response: str, out: Path) -> Path:
+    """Predicted against observed response, with the identity line."""
+    fig, ax = plt.subplots(figsize=(4.5, 4.5))
+    ax.scatter(fit.y, fit.fitted, color="tab:blue")
+    lo, hi = min(fit.y.min(), fit.fitted.min()), max(fit.y.max(), fit.fitted.max())
+    ax.plot([lo, hi], [lo, hi], "k--", lw=1)
+    for rid, a, p in zip(fit.run_ids, fit.y, fit.fitted):
+        ax.annotate(rid, (a, p), fontsize=7, textcoords="offset points", xytext=(3, 3))
+    ax.set_xlabel(f"actual {response}"); ax.set_ylabel(f"predicted {response}")
+    ax.set_title("Predicted vs actual")
+    return _save(fig, out)
+
+
+def residual_plots(fit: rsm_mod.ModelFit, out: Path) -> Path:
+    """Normal plot, residuals vs predicted, ext. studentized residuals and Cook's distance per run."""
+    d = fit.diagnostics()
+    t_ext = np.array([r["ext_studentized"] for r in d["runs"]], dtype=float)
+    cook = np.array([r["cooks_d"] for r in d["runs"]], dtype=float)
+    runs = np.arange(1, fit.n + 1)
+    fig, ax = plt.subplots(2, 2, figsize=(10, 8))
+    stats.probplot(fit.resid, dist="norm", plot=ax[0, 0])
+    ax[0, 0].set_title(f"Normal plot of residuals (Shapiro-Wilk p={d['shapiro_p']:.3g})")
+    ax[0, 1].scatter(fit.fitted, fit.resid)
+    ax[0, 1].axhline(0, color="k", lw=1)
+    ax[0, 1].set_xlabel("predicted"); ax[0, 1].set_ylabel("residual"); ax[0, 1].set_title("Residuals vs predicted")
+    ax[1, 0].plot(runs, t_ext, "o")
+    if np.isfinite(d["ext_studentized_limit"]):
+        for sgn in (1, -1):
+            ax[1, 0].axhline(sgn * d["ext_studentized_limit"], color="r", ls="--")
+    ax[1, 0].set_xlabel("run"); ax[1, 0].set_ylabel("externally studentized residual")
+    ax[1, 0].set_title("Outliers (Bonferroni limit)")
+    ax[1, 1].bar(runs, cook)
+    ax[1, 1].axhline(d["cooks_d_limit"], color="r", ls="--")
+    ax[1, 1].set_xlabel("run"); ax[1, 1].set_ylabel("Cook's distance"); ax[1, 1].set_title("Influence")
+    for a in (ax[1, 0], ax[1, 1]):
+        a.set_xticks(runs, fit.run_ids, rotation=90, fontsize=7)
+    fig.tight_layout()
+    return _save(fig, out)
+
+
+def target_trace(fit: rsm_mod.ModelFit, optimum: dict, out: Path) -> Path:
+    """Iso-lines ŷ = target in each factor pair's plane (others at −1/0/+1) and the chosen point."""
+    s = fit.coding.symbols
+    pairs = list(combinations(range(len(s)), 2))
+    fig, axes = plt.subplots(1, len(pairs), figsize=(4.5 * len(pairs), 4.2), squeeze=False)
+    chosen = np.array([optimum["coded"][x] for x in s])
+    target = optimum["target"]
+    for ax, (i, j) in zip(axes[0], pairs):
+        others = [k for k in range(len(s)) if k not in (i, j)]
+        for level, ls in ((-1, ":"), (0, "-"), (1, "--")):
+            base = np.zeros(len(s))
+            base[others] = level
+            xi, xj, z = _grid_predict(fit, i, j, base)
+            if z.min() <= target <= z.max():
+                ax.contour(xi, xj, z, levels=[target], colors="tab:blue", linestyles=ls)
+            ax.plot([], [], color="tab:blue", ls=ls, label=f"others at {level:+d} (coded)" if others else "")
+        ax.plot(optimum[s[i]], optimum[s[j]], "r*", ms=12, label="chosen point")
+        ax.set_xlim(fit.coding.decode(-np.ones(len(s)))[i], fit.coding.decode(np.ones(len(s)))[i])
+        ax.set_ylim(fit.coding.decode(-np.ones(len(s)))[j], fit.coding.decode(np.ones(len(s)))[j])
+        ax.set_xlabel(s[i]); ax.set_ylabel(s[j])
+        ax.legend(fontsize=7)
+    fig.suptitle(f"Trace of the surface predicted = {target:g} (chosen: {', '.join(f'{x}={optimum[x]:.3g}' for x in s)}"
+                 f"; coded distance {np.linalg.norm(chosen):.2f} from centre)")
+    fig.tight_layout()
+    return _save(fig, out)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Sub-commands ``screen``, ``steepest``, ``rsm``."""
+    sub = parser.add_subparsers(dest="stage", metavar="STAGE")
+    sub.required = True
+
+    p = sub.add_parser("screen", help="Pareto chart of standardised effects",
+                       description="pareto.png from a Plackett-Burman table (options as `screen`).")
+    p.add_argument("table", type=Path)
+    p.add_argument("--response", required=True)
+    p.add_argument("--factors")
+    p.add_argument("--dummies")
+    p.add_argument("--alpha", type=float, default=0.05)
+    p.add_argument("--out", type=Path, required=True, help="folder for the PNGs")
+    p.add_argument("--json", action="store_true", help="print the written paths as JSON")
+
+    p = sub.add_parser("steepest", help="response and relative error per step",
+                       description="steepest.png from a steepest-ascent table with responses.")
+    p.add_argument("table", type=Path)
+    p.add_argument("--response", required=True)
+    p.add_argument("--measured", type=float, required=True, help="measured value, e.g. 28.14")
+    p.add_argument("--out", type=Path, required=True, help="folder for the PNGs")
+    p.add_argument("--json", action="store_true", help="print the written paths as JSON")
+
+    p = sub.add_parser("rsm", help="response surfaces, diagnostics, target trace",
+                       description="surface_*.png, pred_vs_actual.png, residuals.png and, with "
+                       "--target, target_trace.png (options as `rsm`).")
+    p.add_argument("table", type=Path)
+    p.add_argument("--response", required=True)
+    p.add_argument("--factors", required=True)
+    p.add_argument("--alpha", type=float, default=0.10)
+    p.add_argument("--target", type=float)
+    p.add_argument("--rule", choices=("centre", "reference"), default="centre")
+    p.add_argument("--reference")
+    p.add_argument("--level", type=float, default=0.95)
+    p.add_argument("--no-lack-of-fit", action="store_true")
+    p.add_argument("--factors-csv", type=Path, default=FACTORS_CSV)
+    p.add_argument("--out", type=Path, required=True, help="folder for the PNGs")
+    p.add_argument("--json", action="store_true", help="print the written paths as JSON")
+
+
+def main(args: argparse.Namespace) -> int:
+    """Write the stage's figures and list them."""
+    table = read_table(args.table)
+    out: Path = args.out
+    written: list[Path] = []
+    if args.stage == "screen":
+        result = screening.screen(
+            table, args.response,
+            parse_list(args.factors, "--factors") if args.factors is not None else None,
+            parse_list(args.dummies, "--dummies") if args.dummies is not None else None,
+            args.alpha,
+        )
+        written.append(pareto(result, out / "pareto.png"))
+    elif args.stage == "steepest":
+        y = numeric_column(table, args.response)
+        step = numeric_column(table, "step") if "step" in table.columns else np.arange(1, len(y) + 1)
+        if len(y) < 2:
+            raise InputError("a steepest-ascent plot needs at least 2 steps")
+        written.append(steepest_plot(step, y, args.measured, args.response, out / "steepest.png"))
+    else:
+        symbols = parse_list(args.factors, "--factors")
+        if args.target is None and args.reference:
+            raise InputError("--reference needs --target")
+        factors = rsm_mod.load_factors_optional(args.factors_csv)
+        full = rsm_mod.fit_table(table, args.response, symbols, factors, not args.no_lack_of_fit)
+        reduced = rsm_mod.backward_eliminate(full, args.alpha, not args.no_lack_of_fit)
+        for t in reduced.terms:
+            if len(t) == 2 and t[0] != t[1]:
+                i, j = t
+                written.append(surface(reduced, i, j, args.response, out / f"surface_{symbols[i]}_{symbols[j]}.png"))
+        written.append(pred_vs_actual(reduced, args.response, out / "pred_vs_actual.png"))
+        written.append(residual_plots(reduced, out / "residuals.png"))
+        if args.target is not None:
+            reference = rsm_mod.parse_reference(args)
+            ref = None if reference is None else full.coding.code(np.array([reference.get(s, np.nan) for s in symbols]))
+            if ref is not None and not np.all(np.isfinite(ref)):
+                raise InputError(f"--reference: give exactly one value per factor ({', '.join(symbols)})")
+            opt = rsm_mod.solve_target(reduced, args.target, ref, args.level)
+            if len(symbols) >= 2:
+                written.append(target_trace(reduced, opt, out / "target_trace.png"))
+    if args.json:
+        print_json({"written": [str(p) for p in written]})
+    else:
+        for p in written:
+            print(p)
+    return 0
