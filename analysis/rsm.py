@@ -24,9 +24,10 @@ against the paper's Tables 7 and 8 in ``tests/test_rsm.py``:
 
 Diagnostics per run: residual, leverage h, internally and externally studentized
 residuals, Cook's distance. A run is flagged influential when its externally
-studentized residual exceeds the Bonferroni outlier limit t(1 − 0.05/(2n); n−p−1),
-or its Cook's distance exceeds the median of F(p, n−p), or h ≈ 1 (the model passes
-through it). Normality: Shapiro–Wilk on the residuals.
+studentized residual exceeds the Bonferroni outlier limit t(1 − 0.05/(2n); n−p−1)
+(so at most 5 % of models with nothing wrong get any flag) or h ≈ 1 (the model
+passes through it); runs whose Cook's distance exceeds the median of F(p, n−p)
+are listed separately. Normality: Shapiro–Wilk on the residuals.
 
 Solving for a target T with the reduced model: the iso-surface ŷ(x) = T in the coded
 cube [−1, 1]^k is sampled exactly (ŷ is quadratic along each axis, so each grid line
@@ -272,8 +273,10 @@ class ModelFit:
             cook = r**2 * h / (p * (1 - h))
         t_lim = float(stats.t.ppf(1 - 0.05 / (2 * n), dfe)) if dfe > 0 else float("nan")
         cook_lim = float(stats.f.ppf(0.5, p, n - p))
-        through = h > 1 - 1e-8
-        flag = through | (np.abs(t_ext) > t_lim) | (cook > cook_lim)
+        # Cook's median-F rule flags often in small designs with high-leverage edge
+        # points (about 1 null BBD in 5), so it is listed but does not decide "influential".
+        flag = (h > 1 - 1e-8) | (np.abs(t_ext) > t_lim)
+        high_cook = cook > cook_lim
         sw = stats.shapiro(e) if n >= 3 and np.ptp(e) > 0 else None
         runs = [
             {
@@ -289,6 +292,7 @@ class ModelFit:
             "ext_studentized_limit": t_lim,
             "cooks_d_limit": cook_lim,
             "influential": [self.run_ids[i] for i in np.flatnonzero(flag)],
+            "cooks_d_above_limit": [self.run_ids[i] for i in np.flatnonzero(high_cook)],
             "runs": runs,
         }
 
