@@ -1,0 +1,193 @@
+"""Plackett–Burman screening against the paper, hand-computed cases and planted effects."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyDOE3
+import pytest
+from scipy import stats
+
+from analysis import screening
+from analysis.errors import InputError
+from analysis.tables import read_table
+
+DATA = Path(__file__).parent / "data"
+FACTORS = list("ABCDEFGH")
+
+# Source: paper, Table 4 (effect, sum of squares, contribution %, rank).
+TABLE4 = {
+    "A": (-0.14, 0.06, 0.01, 8), "B": (0.48, 0.69, 0.10, 7), "C": (-1.62, 8.22, 1.16, 6),
+    "D": (-1.80, 9.77, 1.38, 5), "E": (10.79, 349.16, 49.14, 1), "F": (3.62, 39.28, 5.53, 3),
+    "G": (9.21, 254.56, 35.82, 2), "H": (2.19, 14.41, 2.03, 4),
+}
+
+
+def test_table4_from_table3_as_analysed():
+    """Table 3 with run 2 at 46.34° (not the printed 36.34°) gives Table 4 to the printed digits.
+
+    SS = N·effect²/4 with N = 12 (the factorial runs; N = 13 would give E 378.3);
+    contribution % = SS / total corrected SS of all 13 runs (710.59), the centre point included.
+    One printed figure disagrees: C's effect is printed -1.62 but is -1.655, which is what
+    its printed sum of squares 8.22 = 3·1.655² implies (3·1.62² = 7.87).
+    """
+    r = screening.screen(read_table(DATA / "paper_table3_pb_analysed.csv"), "angle_deg")
+    assert r["total_sum_sq"] == pytest.approx(710.59, abs=0.005)
+    for s, (effect, ss, pct, rank) in TABLE4.items():
+        e = r["effects"][s]
+        if s != "C":
+            # 0.0051: D is -1.805, printed -1.80 (a half rounded down)
+            assert e["effect"] == pytest.approx(effect, abs=0.0051), s
+        assert e["sum_sq"] == pytest.approx(ss, abs=0.005), s
+        assert e["contribution_pct"] == pytest.approx(pct, abs=0.005), s
+        assert e["rank"] == rank, s
+    assert r["effects"]["C"]["effect"] == pytest.approx(-1.655, abs=0.001)
+    assert 3 * 1.62**2 == pytest.approx(7.87, abs=0.01)  # not Table 4's 8.22
+    # E and G are significant with the dummy error; F (the paper says significant) has p = 0.060.
+    assert r["significant"] == ["E", "G"]
+    assert r["effects"]["F"]["p_value"] == pytest.approx(0.0600, abs=0.0005)
+
+
+def test_table3_as_printed_differs_from_table4_by_one_response():
+    """As printed, Table 3 does not give Table 4: every effect is off by exactly ±10/6,
+    with the sign of run 2's coded level, i.e. the paper's analysis used 46.34° for run 2."""
+    r = screening.screen(read_table(DATA / "paper_table3_pb.csv"), "angle_deg")
+    run2 = pd.read_csv(DATA / "paper_table3_pb.csv").iloc[1]
+    for s, (effect, *_rest) in TABLE4.items():
+        if s == "C":
+            effect = -1.655  # see above
+        shift = effect - r["effects"][s]["effect"]
+        assert shift == pytest.approx(run2[s] * 10 / 6, abs=0.006), s
+    # As printed, E's effect is 9.12, not 10.79.
+    assert r["effects"]["E"]["effect"] == pytest.approx(9.1217, abs=1e-4)
+
+
+def test_hand_computed_2x2():
+    # Hand computation: 2^2 with the AB column as the only dummy.
+    #  A  B  y:  -1 -1 10 | +1 -1 14 | -1 +1 12 | +1 +1 20
+    # effect A = (14+20)/2 - (10+12)/2 = 6, B = 4, AB = (10+20)/2 - (14+12)/2 = 2;
+    # SS = 4·e²/4: 36, 16, 4 (sum 56 = total SS); MS_E = 4 on 1 df;
+    # t_A = 6/√(4·4/4) = 3, p = 2·P(t_1 > 3) = 0.2048; contribution A = 36/56.
+    t = pd.DataFrame({"A": [-1, 1, -1, 1], "B": [-1, -1, 1, 1], "AB": [1, -1, -1, 1], "y": [10, 14, 12, 20]})
+    t = t.rename(columns={"AB": "Z"})
+    r = screening.screen(t, "y", factors=["A", "B"], dummies=["Z"])
+    a, b = r["effects"]["A"], r["effects"]["B"]
+    assert (a["effect"], b["effect"], r["dummies"]["Z"]["effect"]) == pytest.approx((6, 4, 2))
+    assert (a["sum_sq"], b["sum_sq"]) == pytest.approx((36, 16))
+    assert a["contribution_pct"] == pytest.approx(100 * 36 / 56)
+    assert r["error"] == pytest.approx({"sum_sq": 4, "df": 1, "mean_sq": 4})
+    assert a["t"] == pytest.approx(3.0)
+    assert a["p_value"] == pytest.approx(2 * stats.t.sf(3, 1)) and a["p_value"] == pytest.approx(0.2048, abs=1e-4)
+    assert (a["rank"], b["rank"]) == (1, 2)
+
+
+def test_hand_computed_curvature():
+    # 2^2 (y 10, 14, 12, 20; factorial mean 14) + 2 centres at 17 and 19 (mean 18):
+    # SS_curv = 4·2·(18-14)²/6 = 21.333; error = dummy AB SS 4 (1 df) + pure error 2 (1 df) -> MS 3;
+    # F = 7.111 on (1, 2) df.
+    t = pd.DataFrame({"A": [-1, 1, -1, 1, 0, 0], "B": [-1, -1, 1, 1, 0, 0], "Z": [1, -1, -1, 1, 0, 0],
+                      "y": [10, 14, 12, 20, 17, 19]})
+    c = screening.screen(t, "y", ["A", "B"], ["Z"])["curvature"]
+    assert c["difference"] == pytest.approx(4) and c["centre_mean"] == pytest.approx(18)
+    assert c["sum_sq"] == pytest.approx(64 / 3)
+    assert c["F"] == pytest.approx(64 / 9)
+    assert c["p_value"] == pytest.approx(stats.f.sf(64 / 9, 1, 2))
+
+
+def test_lenth_hand_computed():
+    # |e| = 10, 8, 1, 1, .5, 2, .5: median 1 -> s0 = 1.5; keep |e| < 3.75: 1, 1, .5, 2, .5 -> median 1;
+    # PSE = 1.5, d = 7/3, ME = t(0.975; 7/3)·1.5.
+    r = screening.lenth(np.array([10, -8, 1, -1, 0.5, 2, -0.5]), alpha=0.05)
+    assert r["pse"] == pytest.approx(1.5)
+    assert r["df"] == pytest.approx(7 / 3)
+    assert r["me"] == pytest.approx(stats.t.ppf(0.975, 7 / 3) * 1.5)
+    gamma = (1 + 0.95 ** (1 / 7)) / 2
+    assert r["sme"] == pytest.approx(stats.t.ppf(gamma, 7 / 3) * 1.5)
+
+
+# ---------------------------------------------------------------- planted effects
+PB = pyDOE3.pbdesign(11)  # A-H + J, K, L
+NAMES = FACTORS + ["J", "K", "L"]
+
+
+def _pb_response(rng: np.random.Generator, effects: dict[str, float], n_centre: int = 3,
+                 centre_shift: float = 0.0, sigma: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    x = np.vstack([PB, np.zeros((n_centre, 11))])
+    y = 30 + sum(e / 2 * x[:, NAMES.index(s)] for s, e in effects.items()) + rng.normal(0, sigma, len(x))
+    y[len(PB):] += centre_shift
+    return x, y
+
+
+def test_planted_effect_of_a_factor_the_paper_called_insignificant_is_found():
+    # A (Poisson's ratio of quinoa) was the least important in the paper; plant an effect of 6σ on it.
+    rng = np.random.default_rng(11)
+    found, others, n = 0, 0, 200
+    for _ in range(n):
+        x, y = _pb_response(rng, {"A": 6.0, "E": 10.0})
+        r = screening.screen_arrays(x, y, NAMES, 3, 0.05)
+        found += r["significant"][:2] == ["E", "A"] or r["significant"][:2] == ["A", "E"]
+        others += len(set(r["significant"]) - {"A", "E"})
+    assert found / n > 0.95
+    rate = others / (6 * n)
+    assert rate < 0.05 + 3 * np.sqrt(0.05 * 0.95 / (6 * n))
+
+
+def test_planted_centre_point_off_the_plane_is_found():
+    rng = np.random.default_rng(12)
+    hits = sum(screening.screen_arrays(*_pb_response(rng, {"E": 10.0}, 3, centre_shift=4.0), NAMES, 3)
+               ["curvature"]["significant"] for _ in range(200))
+    assert hits / 200 > 0.9
+
+
+def test_nothing_planted_false_positive_rates_match_alpha():
+    """Under pure noise each t-test and the curvature test reject at rate α (exact t/F tests);
+    Lenth's individual ME is conservative (rate ≤ α). 400 seeds × 8 factors."""
+    rng = np.random.default_rng(13)
+    n, alpha = 400, 0.05
+    t_hits = lenth_hits = curv_hits = 0
+    for _ in range(n):
+        r = screening.screen_arrays(*_pb_response(rng, {}, n_centre=2), NAMES, 3, alpha)
+        t_hits += len(r["significant"])
+        lenth_hits += len(r["lenth"]["significant"])
+        curv_hits += r["curvature"]["significant"]
+    se_t = np.sqrt(alpha * (1 - alpha) / (8 * n))
+    assert abs(t_hits / (8 * n) - alpha) < 3 * se_t
+    assert lenth_hits / (8 * n) < alpha + 3 * se_t
+    se_c = np.sqrt(alpha * (1 - alpha) / n)
+    assert abs(curv_hits / n - alpha) < 3 * se_c
+
+
+def test_without_error_df_significance_falls_back_to_lenth():
+    rng = np.random.default_rng(3)
+    x, y = _pb_response(rng, {"E": 12.0, "G": 9.0}, n_centre=1, sigma=0.5)
+    t = pd.DataFrame(x, columns=NAMES).assign(y=y)
+    r = screening.screen(t, "y", factors=NAMES, dummies=[])
+    assert r["error"]["df"] == 0
+    assert r["effects"]["E"]["p_value"] != r["effects"]["E"]["p_value"]  # NaN
+    assert r["significant"] == r["lenth"]["significant"]
+    assert r["significant"][:2] == ["E", "G"]
+    assert "Lenth" in r["significance_basis"]
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda t: t.assign(E=t["E"].replace(1, 0.5)), "coded column 'E'.*allowed are -1, 0 and \\+1"),
+    (lambda t: t.assign(E=t["E"].astype(object).where(t.index != 2, "high")), "column 'E', row 3"),
+    (lambda t: t.assign(angle_deg=t["angle_deg"].where(t.index != 4)), "row 5 .*blank"),
+    (lambda t: t.drop(columns="K"), None),  # K simply not a dummy then: still valid
+    (lambda t: t.assign(A=np.where(t.index == 0, 0, t["A"])), "mixes 0 with"),
+    (lambda t: t.iloc[[0, 1, 2, 3, 4]], "too few runs|unbalanced"),
+])
+def test_malformed_tables_raise(edit, message):
+    t = edit(read_table(DATA / "paper_table3_pb_analysed.csv"))
+    if message is None:
+        assert screening.screen(t, "angle_deg")["dummy_columns"] == ["J", "L"]
+        return
+    with pytest.raises(InputError, match=message):
+        screening.screen(t, "angle_deg")
+
+
+def test_non_orthogonal_columns_raise():
+    t = pd.DataFrame({"A": [-1, 1, -1, 1], "B": [-1, 1, 1, -1], "C": [-1, 1, -1, 1], "y": [1, 2, 3, 4.0]})
+    with pytest.raises(InputError, match="'A' and 'C' are not orthogonal"):
+        screening.screen(t, "y", dummies=[])
