@@ -271,6 +271,9 @@ def _check_two_level(table: pd.DataFrame, coded: np.ndarray, columns: list[str])
     xf = coded[~zero.all(axis=1)]
     if len(xf) == 0:
         raise InputError("the table has only centre points; a screening design needs ±1 runs")
+    if len(xf) < len(columns) + 1:
+        raise InputError(f"too few runs for the model: {len(xf)} factorial runs cannot estimate "
+                         f"{len(columns)} effects ({', '.join(columns)}) and the mean")
     sums = xf.sum(axis=0)
     if np.any(sums != 0):
         j = int(np.flatnonzero(sums != 0)[0])

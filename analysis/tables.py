@@ -224,5 +224,5 @@ def jsonable(obj: Any) -> Any:
 
 def print_json(obj: Any) -> None:
     """Write ``obj`` as indented JSON on stdout."""
-    json.dump(jsonable(obj), sys.stdout, indent=2)
+    json.dump(jsonable(obj), sys.stdout, indent=2, allow_nan=False)
     sys.stdout.write("\n")

@@ -1,0 +1,194 @@
+"""The command-line contract: JSON keys, exit codes and one-line messages for bad input."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from analysis.__main__ import main
+from analysis.paths import ROOT
+
+DATA = Path(__file__).parent / "data"
+T3 = DATA / "paper_table3_pb_analysed.csv"
+T6 = DATA / "paper_table6_bbd_analysed.csv"
+VER = DATA / "paper_verification.csv"
+
+
+def cli(*args: str) -> subprocess.CompletedProcess:
+    """Run ``python -m analysis`` as a user would, from a folder that is not the repo."""
+    return subprocess.run([sys.executable, "-m", "analysis", *args], capture_output=True, text=True,
+                          cwd="/", env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}, timeout=120)
+
+
+def run_main(capsys, *args: str) -> tuple[int, str, str]:
+    """The same code path in-process (argparse's own errors exit through SystemExit)."""
+    try:
+        code = main(list(args))
+    except SystemExit as exc:
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_screen_json_contract():
+    p = cli("screen", str(T3), "--response", "angle_deg", "--json")
+    assert p.returncode == 0, p.stderr
+    r = json.loads(p.stdout)
+    assert set(r["effects"]) == set("ABCDEFGH")
+    for e in r["effects"].values():
+        assert {"effect", "sum_sq", "contribution_pct", "t", "p_value", "rank"} <= set(e)
+    assert r["significant"] == ["E", "G"]
+    assert {"pse", "significant"} <= set(r["lenth"])
+    assert {"centre_mean", "factorial_mean", "difference", "p_value", "significant"} <= set(r["curvature"])
+    assert r["effects"]["E"]["effect"] == pytest.approx(10.79, abs=0.005)
+
+
+def test_rsm_json_contract():
+    p = cli("rsm", str(T6), "--response", "angle_deg", "--factors", "E,F,G", "--target", "28.14", "--json")
+    assert p.returncode == 0, p.stderr
+    r = json.loads(p.stdout)
+    for key in ("full", "reduced"):
+        m = r[key]
+        for k in ("terms", "coef_coded", "coef_actual", "anova", "r2", "r2_adj", "r2_pred", "std_dev",
+                  "cv_pct", "adeq_precision", "lack_of_fit_p"):
+            assert k in m, (key, k)
+        assert set(m["anova"]) == set(m["terms"])
+        assert set(m["coef_coded"]) == set(m["terms"]) | {"Intercept"} == set(m["coef_actual"])
+        for a in m["anova"].values():
+            assert {"sum_sq", "df", "F", "p_value"} <= set(a)
+    assert "F:G" in r["full"]["terms"] and "F:G" not in r["reduced"]["terms"]
+    o = r["optimum"]
+    for k in ("E", "F", "G", "predicted", "rule", "prediction_interval", "solution_set"):
+        assert k in o
+    assert o["predicted"] == pytest.approx(28.14, abs=1e-6)
+    assert set(o["solution_set"]) == {"E", "F", "G"}
+
+
+def test_rsm_reads_a_design_table_by_parameter_names(tmp_path):
+    # A design table has coded E/F/G and actual mu_s_qq/...: rsm must use the actual columns.
+    design = pd.read_csv(ROOT / "doe_tables" / "bbd.csv")
+    paper = pd.read_csv(T6)
+    key = ["mu_s_qq", "mu_s_qp", "mu_r_qq"]
+    paper = paper.rename(columns=dict(zip("EFG", key))).drop(columns="run_id")
+    # match runs by setting; the three centre runs by their order
+    paper["k"] = paper.groupby(key).cumcount()
+    merged = design.assign(k=design.groupby(key).cumcount()).merge(paper, on=[*key, "k"]).drop(columns="k")
+    assert len(merged) == 15
+    f = tmp_path / "responses.csv"
+    merged.to_csv(f, index=False)
+    r = json.loads(cli("rsm", str(f), "--response", "angle_deg", "--factors", "E,F,G", "--json").stdout)
+    assert r["reduced"]["coef_actual"]["E"] == pytest.approx(37.88, abs=0.01)
+    assert r["coding"]["E"] == {"centre": pytest.approx(0.3), "half_range": pytest.approx(0.1)}
+
+
+def test_verify_json_contract():
+    p = cli("verify", str(VER), "--response", "angle_deg", "--measured", "28.14", "--json")
+    assert p.returncode == 0, p.stderr
+    r = json.loads(p.stdout)
+    assert {"relative_errors_pct", "mean_relative_error_pct", "error_of_mean_pct", "t_test_p"} <= set(r)
+    assert len(r["relative_errors_pct"]) == 3
+
+
+def test_design_cli_writes_table(tmp_path):
+    out = tmp_path / "pb.csv"
+    p = cli("design", "pb", "--base-seed", "1", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    assert len(pd.read_csv(out)) == 13
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["screen", "__T3__", "--response", "nope"], "missing response column 'nope'"),
+    (["rsm", "__T6__", "--response", "angle_deg", "--factors", "E,F,Q"], "factor Q"),
+    (["verify", "__VER__", "--response", "angle_deg", "--measured", "0"], "non-zero"),
+    (["design", "bbd", "--factors", "E,F", "--base-seed", "1", "--out", "/tmp/x.csv"], "at least 3 factors"),
+    (["screen", "/nonexistent.csv", "--response", "y"], "no such file"),
+])
+def test_bad_input_through_a_real_process(args, needle):
+    args = [str({"__T3__": T3, "__T6__": T6, "__VER__": VER}.get(a, a)) for a in args]
+    p = cli(*args)
+    assert p.returncode == 2
+    assert "Traceback" not in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1 and needle in p.stderr
+    assert p.stdout == ""
+
+
+def _write(tmp_path: Path, df: pd.DataFrame, name: str = "t.csv") -> str:
+    f = tmp_path / name
+    df.to_csv(f, index=False)
+    return str(f)
+
+
+def _dup_column(path: Path, tmp_path: Path) -> str:
+    lines = path.read_text().splitlines()
+    head = lines[0].split(",")
+    head[2] = head[1]  # two columns with the same name
+    f = tmp_path / "dup.csv"
+    f.write_text("\n".join([",".join(head), *lines[1:]]) + "\n")
+    return str(f)
+
+
+PB = pd.read_csv(T3)
+BB = pd.read_csv(T6)
+
+
+@pytest.mark.parametrize("make, cmd, needle", [
+    # screen
+    (lambda d: _dup_column(T3, d), ["screen", "--response", "angle_deg"], "appears more than once"),
+    (lambda d: _write(d, PB.drop(columns="E")), ["screen", "--response", "angle_deg", "--factors", "A,E"],
+     "missing coded column 'E'"),
+    (lambda d: _write(d, PB.assign(B=PB["B"].astype(object).where(PB.index != 6, "lo"))),
+     ["screen", "--response", "angle_deg"], "column 'B', row 7 (run_id 7): value 'lo'"),
+    (lambda d: _write(d, PB.assign(C=PB["C"].replace(-1, -2))), ["screen", "--response", "angle_deg"],
+     "allowed are -1, 0 and +1"),
+    (lambda d: _write(d, PB.iloc[:6]), ["screen", "--response", "angle_deg"], "too few runs"),
+    (lambda d: _write(d, PB), ["screen", "--response", "angle_deg", "--alpha", "1.5"], "--alpha"),
+    (lambda d: _write(d, PB), ["screen", "--response", "angle_deg", "--factors", "A,J"], "both factor and dummy"),
+    # rsm
+    (lambda d: _dup_column(T6, d), ["rsm", "--response", "angle_deg", "--factors", "E,F,G"], "appears more than once"),
+    (lambda d: _write(d, BB.drop(columns="F")), ["rsm", "--response", "angle_deg", "--factors", "E,F,G"],
+     "no actual-value column for factor F"),
+    (lambda d: _write(d, BB.assign(angle_deg=BB["angle_deg"].astype(object).where(BB.index != 2, "?"))),
+     ["rsm", "--response", "angle_deg", "--factors", "E,F,G"], "column 'angle_deg', row 3 (run_id 3)"),
+    (lambda d: _write(d, BB.iloc[:8]), ["rsm", "--response", "angle_deg", "--factors", "E,F,G"], "too few runs"),
+    (lambda d: _write(d, BB.drop(index=[8, 10])), ["rsm", "--response", "angle_deg", "--factors", "E,F,G"],
+     "replicated points"),
+    (lambda d: _write(d, BB), ["rsm", "--response", "angle_deg", "--factors", "E,F,G", "--target", "28",
+                               "--rule", "reference"], "needs --reference"),
+    (lambda d: _write(d, BB), ["rsm", "--response", "angle_deg", "--factors", "E,F,G", "--target", "28",
+                               "--rule", "reference", "--reference", "E=0.3,F=0.4"], "one value per factor"),
+    (lambda d: _write(d, BB), ["rsm", "--response", "angle_deg", "--factors", "E,E,G"], "more than once"),
+    # verify
+    (lambda d: _write(d, pd.DataFrame({"angle_deg": [28.1, "x"]})), ["verify", "--response", "angle_deg",
+                                                                     "--measured", "28.14"], "row 2"),
+    (lambda d: _write(d, pd.DataFrame({"angle_deg": [28.1]})), ["verify", "--response", "angle_deg",
+                                                                "--measured", "28.14"], "at least 2"),
+    (lambda d: _write(d, pd.DataFrame({"a": [28.1, 28.2]})), ["verify", "--response", "angle_deg",
+                                                              "--measured", "28.14"], "missing column"),
+    # figures
+    (lambda d: _write(d, PB.assign(E=PB["E"] * 0.5)), ["figures", "screen", "--response", "angle_deg",
+                                                       "--out", "/tmp/unused_figs"], "coded column 'E'"),
+    (lambda d: _write(d, BB.drop(index=[8, 10])), ["figures", "rsm", "--response", "angle_deg", "--factors",
+                                                   "E,F,G", "--out", "/tmp/unused_figs"], "replicated points"),
+])
+def test_malformed_input_is_rejected_with_one_line(tmp_path, capsys, make, cmd, needle):
+    table = make(tmp_path)
+    # the table goes after the (sub)command words
+    words = 2 if cmd[0] == "figures" else 1
+    code, out, err = run_main(capsys, *cmd[:words], table, *cmd[words:])
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1, err
+    assert needle in err, err
+    assert out == ""
+
+
+def test_empty_table_and_missing_args(tmp_path, capsys):
+    f = tmp_path / "empty.csv"
+    f.write_text("run_id,E,F,G,angle_deg\n")
+    code, _, err = run_main(capsys, "rsm", str(f), "--response", "angle_deg", "--factors", "E,F,G")
+    assert code == 2 and "no rows" in err
+    code, _, err = run_main(capsys, "verify", str(VER), "--response", "angle_deg")
+    assert code == 2 and "--measured" in err  # argparse: usage line + message, no traceback
