@@ -316,6 +316,8 @@ def write_table(table: pd.DataFrame, out: Path) -> None:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Sub-commands ``pb``, ``steepest``, ``bbd``, ``verify``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = __doc__
     sub = parser.add_subparsers(dest="kind", metavar="KIND")
     sub.required = True
 

@@ -129,7 +129,8 @@ def surface(fit: rsm_mod.ModelFit, i: int, j: int, response: str, out: Path) -> 
     fig = plt.figure(figsize=(11, 4.5))
     ax = fig.add_subplot(1, 2, 1, projection="3d")
     ax.plot_surface(xi, xj, z, cmap="viridis", linewidth=0, antialiased=True)
-    ax.set_xlabel(s[i]); ax.set_ylabel(s[j]); ax.set_zlabel(response)
+    ax.set_xlabel(s[i]); ax.set_ylabel(s[j]); ax.set_zlabel(response, labelpad=8)
+    ax.set_box_aspect(None, zoom=0.85)  # keeps the z label inside the panel
     ax2 = fig.add_subplot(1, 2, 2)
     cs = ax2.contourf(xi, xj, z, levels=15, cmap="viridis")
     ax2.contour(xi, xj, z, levels=15, colors="k", linewidths=0.4)
@@ -210,6 +211,8 @@ def target_trace(fit: rsm_mod.ModelFit, optimum: dict, out: Path) -> Path:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Sub-commands ``screen``, ``steepest``, ``rsm``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = __doc__
     sub = parser.add_subparsers(dest="stage", metavar="STAGE")
     sub.required = True
 

@@ -649,6 +649,8 @@ def analyse(
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``python -m analysis rsm``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = __doc__
     parser.add_argument("table", type=Path, help="CSV: actual-unit factor columns and the response")
     parser.add_argument("--response", required=True, help="response column")
     parser.add_argument("--factors", required=True,

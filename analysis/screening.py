@@ -259,6 +259,18 @@ def screen(
     return {"response": response, "factors": factors, "dummy_columns": dummies, **out}
 
 
+def effects_table(result: dict[str, Any]) -> pd.DataFrame:
+    """The factors' effects of a :func:`screen` result as a tidy table, by rank.
+
+    Columns: ``symbol``; ``effect`` and ``coefficient`` (response units, e.g. degrees);
+    ``sum_sq`` (response units squared); ``contribution_pct`` (%); ``t``; ``p_value``;
+    ``lenth_t``; ``rank`` (1 = largest |effect|).
+    """
+    df = pd.DataFrame(result["effects"]).T.rename_axis("symbol").reset_index()
+    return df.astype({c: float for c in df.columns if c not in ("symbol", "rank")}).astype({"rank": int}) \
+        .sort_values("rank", ignore_index=True)
+
+
 def _check_two_level(table: pd.DataFrame, coded: np.ndarray, columns: list[str]) -> None:
     """Rows all ±1 or all 0; factorial columns balanced and mutually orthogonal."""
     zero = coded == 0
@@ -294,6 +306,8 @@ def _check_two_level(table: pd.DataFrame, coded: np.ndarray, columns: list[str])
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``python -m analysis screen``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = __doc__
     parser.add_argument("table", type=Path, help="CSV: run_id, coded columns (-1/0/+1), the response")
     parser.add_argument("--response", required=True, help="response column, e.g. angle_height_deg")
     parser.add_argument("--factors", help="real factors, comma-separated (default: symbol-named columns)")
@@ -315,9 +329,10 @@ def main(args: argparse.Namespace) -> int:
     if args.json:
         print_json(result)
         return 0
-    eff = pd.DataFrame(result["effects"]).T.sort_values("rank")
+    eff = effects_table(result)
     print(f"Screening of '{args.response}' ({result['n_factorial']} factorial + {result['n_centre']} centre runs)")
-    print(eff[["effect", "sum_sq", "contribution_pct", "t", "p_value", "rank"]].to_string(float_format="%.4g"))
+    print(eff[["symbol", "effect", "sum_sq", "contribution_pct", "t", "p_value", "rank"]]
+          .to_string(index=False, float_format="%.4g"))
     print(f"significant at alpha={args.alpha} ({result['significance_basis']}): "
           f"{', '.join(result['significant']) or 'none'}")
     ln = result["lenth"]

@@ -86,6 +86,8 @@ def verify(table: pd.DataFrame, response: str, measured: float, alpha: float = 0
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``python -m analysis verify``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = __doc__
     parser.add_argument("table", type=Path, help="CSV with one row per repeated simulation")
     parser.add_argument("--response", required=True, help="response column, e.g. angle_height_deg")
     parser.add_argument("--measured", type=float, required=True, help="measured value, e.g. 28.14")

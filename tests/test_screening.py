@@ -191,3 +191,11 @@ def test_non_orthogonal_columns_raise():
     t = pd.DataFrame({"A": [-1, 1, -1, 1], "B": [-1, 1, 1, -1], "C": [-1, 1, -1, 1], "y": [1, 2, 3, 4.0]})
     with pytest.raises(InputError, match="'A' and 'C' are not orthogonal"):
         screening.screen(t, "y", dummies=[])
+
+
+def test_effects_table_is_tidy_and_ranked():
+    r = screening.screen(read_table(DATA / "paper_table3_pb_analysed.csv"), "angle_deg")
+    t = screening.effects_table(r)
+    assert list(t["symbol"]) == ["E", "G", "F", "H", "D", "C", "B", "A"]
+    assert list(t["rank"]) == list(range(1, 9))
+    assert t["contribution_pct"].dtype == float
