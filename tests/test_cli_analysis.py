@@ -192,3 +192,27 @@ def test_empty_table_and_missing_args(tmp_path, capsys):
     assert code == 2 and "no rows" in err
     code, _, err = run_main(capsys, "verify", str(VER), "--response", "angle_deg")
     assert code == 2 and "--measured" in err  # argparse: usage line + message, no traceback
+
+
+def test_design_table_with_responses_screens_end_to_end(tmp_path):
+    # design pb -> responses with a planted effect on H (insignificant in the paper) -> screen
+    out = tmp_path / "pb.csv"
+    assert cli("design", "pb", "--base-seed", "4", "--out", str(out)).returncode == 0
+    t = pd.read_csv(out)
+    rng = __import__("numpy").random.default_rng(4)
+    t["angle_height_deg"] = 28 + 5 * t["E"] + 3 * t["H"] + rng.normal(0, 0.2, len(t))
+    t.to_csv(out, index=False)
+    p = cli("screen", str(out), "--response", "angle_height_deg", "--json")
+    assert p.returncode == 0, p.stderr
+    r = json.loads(p.stdout)
+    assert r["significant"][:2] == ["E", "H"] and r["dummy_columns"] == ["J", "K", "L"]
+    assert r["effects"]["H"]["effect"] == pytest.approx(6, abs=0.5)
+
+
+def test_json_has_nulls_not_nan_when_lack_of_fit_is_skipped(tmp_path):
+    f = tmp_path / "t.csv"
+    BB.drop(index=[8, 10]).to_csv(f, index=False)
+    p = cli("rsm", str(f), "--response", "angle_deg", "--factors", "E,F,G", "--no-lack-of-fit", "--json")
+    assert p.returncode == 0, p.stderr
+    assert "NaN" not in p.stdout
+    assert json.loads(p.stdout)["full"]["lack_of_fit_p"] is None
