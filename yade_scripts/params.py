@@ -1,0 +1,199 @@
+"""Every input of the repose simulation, declared once: default, unit, allowed range.
+
+Pure Python (no yade, no numpy) so that both the YADE scripts and the analysis
+package can validate a parameter set the same way.
+
+A parameter file (JSON object) must give the eight Table-2 factors A-H; every
+other key is optional and falls back on the named profile (``profile``, default
+``paper``).  Unknown keys are errors, so a typo never silently runs the default.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One input: unit, allowed interval and whether the ends are allowed."""
+
+    unit: str
+    lo: float
+    hi: float
+    lo_open: bool = False
+    hi_open: bool = False
+    integer: bool = False
+    doc: str = ""
+
+    def interval(self) -> str:
+        """The allowed range in interval notation, e.g. ``(0, 1]``."""
+        left = "(" if self.lo_open else "["
+        right = ")" if self.hi_open else "]"
+        hi = "inf" if math.isinf(self.hi) else f"{self.hi:g}"
+        return f"{left}{self.lo:g}, {hi}{right}"
+
+    def contains(self, x: float) -> bool:
+        """True when ``x`` lies in the allowed interval."""
+        above = x > self.lo if self.lo_open else x >= self.lo
+        below = x < self.hi if self.hi_open else x <= self.hi
+        return above and below
+
+
+INF = math.inf
+
+# The Table-2 factors (symbol A-H); required in every parameter file.
+FACTORS: dict[str, Spec] = {
+    "poisson_quinoa": Spec("1", 0.0, 0.5, hi_open=True, doc="A: Poisson's ratio of quinoa"),
+    "poisson_pla": Spec("1", 0.0, 0.5, hi_open=True, doc="B: Poisson's ratio of PLA"),
+    "restitution_qq": Spec("1", 0.0, 1.0, lo_open=True, doc="C: restitution quinoa-quinoa"),
+    "restitution_qp": Spec("1", 0.0, 1.0, lo_open=True, doc="D: restitution quinoa-PLA"),
+    "mu_s_qq": Spec("1", 0.0, INF, doc="E: static friction quinoa-quinoa"),
+    "mu_s_qp": Spec("1", 0.0, INF, doc="F: static friction quinoa-PLA"),
+    "mu_r_qq": Spec("1", 0.0, INF, doc="G: rolling friction quinoa-quinoa"),
+    "mu_r_qp": Spec("1", 0.0, INF, doc="H: rolling friction quinoa-PLA"),
+}
+
+# Non-factor settings; every profile gives all of them.
+SETTINGS: dict[str, Spec] = {
+    "seed": Spec("1", 0, 2**31 - 1, integer=True, doc="seed of the generation RNG"),
+    "n_grains": Spec("1", 1, 10**7, integer=True, doc="grains generated"),
+    "young_quinoa": Spec("Pa", 0.0, INF, lo_open=True, doc="Young's modulus of quinoa"),
+    "young_pla": Spec("Pa", 0.0, INF, lo_open=True, doc="Young's modulus of PLA"),
+    "density_quinoa": Spec("kg/m^3", 0.0, INF, lo_open=True, doc="particle density of quinoa"),
+    "density_pla": Spec("kg/m^3", 0.0, INF, lo_open=True, doc="density of PLA"),
+    "grain_length": Spec("m", 0.0, INF, lo_open=True, doc="grain length (x)"),
+    "grain_width": Spec("m", 0.0, INF, lo_open=True, doc="grain width (y)"),
+    "grain_thickness": Spec("m", 0.0, INF, lo_open=True, doc="grain thickness (z)"),
+    "timestep_fraction": Spec("1", 0.0, 1.0, lo_open=True, doc="time step / Rayleigh time step"),
+    "chassis_diameter": Spec("m", 0.0, INF, lo_open=True, doc="diameter of the chassis disc"),
+    "outlet_diameter": Spec("m", 0.0, INF, lo_open=True, doc="inner diameter of the funnel outlet"),
+    "outlet_height": Spec("m", 0.0, INF, lo_open=True, doc="funnel outlet above the chassis top"),
+    "funnel_top_diameter": Spec("m", 0.0, INF, lo_open=True, doc="inner diameter of the funnel top"),
+    "funnel_half_angle_deg": Spec("deg", 0.0, 90.0, lo_open=True, hi_open=True,
+                                  doc="angle of the funnel wall to its axis"),
+    "generation_rate": Spec("1/s", 0.0, INF, lo_open=True, doc="grains generated per second"),
+    "rolling_stiffness_factor": Spec("1", 0.0, INF, lo_open=True,
+                                     doc="k_r = factor * k_n * (mu_r R*)^2 (Ai et al. 2011)"),
+    "ke_threshold": Spec("1", 0.0, INF, lo_open=True,
+                         doc="rest: kinetic energy per grain / (m g L) below this"),
+    "rest_window_s": Spec("s", 0.0, INF, lo_open=True, doc="rest must hold this long"),
+    "max_time_s": Spec("s", 0.0, INF, lo_open=True, doc="safety net on simulated time"),
+    "checkpoint_interval_s": Spec("s", 0.0, INF, lo_open=True, doc="simulated time between checkpoints"),
+    "rolling_fix_period": Spec("steps", 1, 10**6, integer=True,
+                               doc="steps between corrections of quinoa-PLA rolling caps"),
+}
+
+SPECS: dict[str, Spec] = {**FACTORS, **SETTINGS}
+UNITS: dict[str, str] = {k: s.unit for k, s in SPECS.items()} | {"profile": "name"}
+
+# Middle levels of Table 2, used by contact checks and as the profiles' reference point.
+TABLE2_MIDDLE: dict[str, float] = {
+    "poisson_quinoa": 0.25, "poisson_pla": 0.36, "restitution_qq": 0.38, "restitution_qp": 0.50,
+    "mu_s_qq": 0.47, "mu_s_qp": 0.49, "mu_r_qq": 0.12, "mu_r_qp": 0.11,
+}
+
+_PAPER: dict[str, Any] = {
+    "seed": 1,
+    "n_grains": 7000,                  # paper: "7,000 particles were generated"
+    "young_quinoa": 390e6,             # Table 1
+    "young_pla": 2350e6,               # Table 1
+    "density_quinoa": 870.0,           # Table 1 (printed 0.87, i.e. g/cm^3)
+    "density_pla": 1230.0,             # Table 1 (printed 1.23)
+    "grain_length": 1.8e-3,            # paper's model grain
+    "grain_width": 1.7e-3,
+    "grain_thickness": 1.1e-3,
+    "timestep_fraction": 0.20,         # paper: 20 % (Simulation parameters) / 25 % (repose model)
+    "chassis_diameter": 50e-3,
+    "outlet_diameter": 10e-3,
+    "outlet_height": 50e-3,
+    "funnel_top_diameter": 40e-3,      # not in the paper: see README "Geometry"
+    "funnel_half_angle_deg": 30.0,     # not in the paper: see README "Geometry"
+    "generation_rate": 2000.0,         # below the Beverloo discharge of the outlet (~3400 grains/s)
+    "rolling_stiffness_factor": 2.25,
+    "ke_threshold": 1e-4,
+    "rest_window_s": 0.05,
+    "max_time_s": 12.0,
+    "checkpoint_interval_s": 0.05,
+    "rolling_fix_period": 20,
+}
+
+# `tiny`: for tests only -- a few hundred grains on a 20 mm chassis, soft grains.
+_TINY: dict[str, Any] = _PAPER | {
+    "n_grains": 300,
+    "young_quinoa": 5e6,
+    "young_pla": 30e6,
+    "chassis_diameter": 20e-3,
+    "outlet_height": 20e-3,
+    "funnel_top_diameter": 24e-3,
+    "generation_rate": 2000.0,
+    "max_time_s": 2.0,
+    "checkpoint_interval_s": 0.1,
+}
+
+PROFILES: dict[str, dict[str, Any]] = {"paper": _PAPER, "tiny": _TINY}
+DEFAULT_PROFILE = "paper"
+
+
+class ParamError(ValueError):
+    """A parameter file that cannot be run; the message names the key and allowed range."""
+
+
+def resolve(raw: Any) -> dict[str, Any]:
+    """Validate a parameter mapping and fill it from its profile.
+
+    Parameters
+    ----------
+    raw : mapping
+        The parameter file's JSON object.
+
+    Returns
+    -------
+    dict
+        Every key of ``SPECS`` plus ``profile``, values as numbers.
+
+    Raises
+    ------
+    ParamError
+        Missing factor, unknown key, wrong type or value outside its range.
+    """
+    if not isinstance(raw, dict):
+        raise ParamError("parameter file must hold a JSON object of key: value")
+    profile = raw.get("profile", DEFAULT_PROFILE)
+    if profile not in PROFILES:
+        raise ParamError(f"profile = {profile!r} is unknown; allowed: {', '.join(sorted(PROFILES))}")
+    unknown = sorted(set(raw) - set(SPECS) - {"profile"})
+    if unknown:
+        raise ParamError(f"unknown key {unknown[0]!r}; allowed keys: profile, {', '.join(SPECS)}")
+    missing = [k for k in FACTORS if k not in raw]
+    if missing:
+        spec = FACTORS[missing[0]]
+        raise ParamError(f"missing key {missing[0]!r} ({spec.doc}, allowed range {spec.interval()})")
+    out: dict[str, Any] = {"profile": profile}
+    for key, spec in SPECS.items():
+        value = raw.get(key, PROFILES[profile].get(key))
+        out[key] = _check(key, value, spec)
+    _check_geometry(out)
+    return out
+
+
+def _check(key: str, value: Any, spec: Spec) -> float | int:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParamError(f"{key} = {value!r} is not a number; allowed range {spec.interval()} {spec.unit}")
+    if not math.isfinite(value) or not spec.contains(value):
+        raise ParamError(f"{key} = {value!r} is outside the allowed range {spec.interval()} {spec.unit}")
+    if spec.integer:
+        if int(value) != value:
+            raise ParamError(f"{key} = {value!r} must be an integer in {spec.interval()}")
+        return int(value)
+    return float(value)
+
+
+def _check_geometry(p: dict[str, Any]) -> None:
+    """Relations between settings that single ranges cannot express."""
+    if not p["grain_length"] >= p["grain_width"] >= p["grain_thickness"]:
+        raise ParamError("grain sizes must satisfy grain_length >= grain_width >= grain_thickness")
+    if p["funnel_top_diameter"] <= p["outlet_diameter"]:
+        raise ParamError("funnel_top_diameter must be larger than outlet_diameter")
+    if p["outlet_diameter"] < 2 * p["grain_length"]:
+        raise ParamError(f"outlet_diameter = {p['outlet_diameter']} m must be at least two grain lengths")

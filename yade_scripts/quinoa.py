@@ -1,0 +1,263 @@
+"""The quinoa DEM model shared by every YADE script: grain, materials, contact law.
+
+Runs under Debian's python3 (module form of yade, which opens no network port)
+or inside ``yade -n -x``.  Imports only yade, numpy and the standard library.
+
+Traps of YADE 2023.02a handled here (see shared/YADE_NOTES.md):
+- clump members carry the clump's mass, so Mindlin damping gives the input
+  restitution (otherwise clumps bounce with e = 0.60-0.74 for an input 0.5);
+- rolling friction is one value per functor: ``eta`` is set for quinoa-quinoa
+  contacts and :func:`fix_pla_contacts` overwrites the cap (and rolling
+  stiffness) of quinoa-PLA contacts every few steps;
+- the time step is computed from the Rayleigh formula, not from the empty scene;
+- ``NewtonIntegrator.damping = 0`` (EDEM-like: no numerical damping).
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")  # one process per core is faster for sweeps
+if "yade" not in sys.modules:
+    sys.path.insert(0, "/usr/lib/x86_64-linux-gnu/yade-double/py")
+
+import numpy as np  # noqa: E402
+import yade  # noqa: E402
+from yade import utils  # noqa: E402
+from yade.wrapper import (  # noqa: E402
+    ForceResetter, FrictMat, InsertionSortCollider, Bo1_Sphere_Aabb, Bo1_Facet_Aabb,
+    InteractionLoop, Ig2_Sphere_Sphere_ScGeom, Ig2_Facet_Sphere_ScGeom,
+    Ip2_FrictMat_FrictMat_MindlinPhys, Law2_ScGeom_MindlinPhys_Mindlin, NewtonIntegrator,
+    MatchMaker, Omega,
+)
+
+O = Omega()
+GRAVITY = 9.81
+YADE_VERSION = str(getattr(yade.config, "version", "unknown"))
+# Discretisation used for clump mass/inertia: overlaps counted once to < 1 % (YADE_NOTES).
+CLUMP_DISCRETIZATION = 20
+
+
+def grain_template(length: float, width: float, thickness: float) -> list[tuple[tuple[float, float, float], float]]:
+    """Six equal spheres on an ellipse in the grain's mid-plane.
+
+    The spheres' radius is half the thickness; their centres lie at angles
+    0, 60, ..., 300 degrees on an ellipse whose semi-axes make the clump's
+    extents exactly ``length`` (x), ``width`` (y) and ``thickness`` (z).
+
+    Returns
+    -------
+    list of ((x, y, z), radius)
+        Member centres in the grain frame [m] and radii [m].
+    """
+    r = thickness / 2.0
+    a = length / 2.0 - r
+    b = (width / 2.0 - r) / math.sin(math.radians(60.0))
+    if a < 0 or b < 0:
+        raise ValueError("grain length and width must exceed its thickness")
+    return [((a * math.cos(t), b * math.sin(t), 0.0), r)
+            for t in np.radians(np.arange(0.0, 360.0, 60.0))]
+
+
+def template_extents(template: list[tuple[tuple[float, float, float], float]]) -> tuple[float, float, float]:
+    """Clump extents along x, y, z [m] (checked against the measured grain size)."""
+    c = np.array([m[0] for m in template])
+    r = np.array([m[1] for m in template])
+    return tuple(float(v) for v in (c + r[:, None]).max(axis=0) - (c - r[:, None]).min(axis=0))
+
+
+def template_volume(template: list[tuple[tuple[float, float, float], float]], n: int = 80) -> float:
+    """Volume of the union of the member spheres [m^3], overlaps counted once.
+
+    Counted on a regular ``n``^3 grid over the bounding box (deterministic;
+    relative error below 0.5 % at n = 80).
+    """
+    c = np.array([m[0] for m in template])
+    r = np.array([m[1] for m in template])
+    lo, hi = (c - r[:, None]).min(axis=0), (c + r[:, None]).max(axis=0)
+    axes = [lo[k] + (np.arange(n) + 0.5) * (hi[k] - lo[k]) / n for k in range(3)]
+    gx, gy, gz = np.meshgrid(*axes, indexing="ij")
+    pts = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
+    inside = np.zeros(len(pts), dtype=bool)
+    for ci, ri in zip(c, r):
+        inside |= ((pts - ci) ** 2).sum(axis=1) <= ri * ri
+    return float(inside.mean() * np.prod(hi - lo))
+
+
+def rayleigh_time_step(radius: float, density: float, young: float, poisson: float) -> float:
+    """Rayleigh time step T_R = pi r sqrt(rho/G) / (0.1631 nu + 0.8766) [s]."""
+    shear = young / (2.0 * (1.0 + poisson))
+    return math.pi * radius * math.sqrt(density / shear) / (0.1631 * poisson + 0.8766)
+
+
+def effective_modulus(e1: float, nu1: float, e2: float, nu2: float) -> float:
+    """Hertz E* = 1 / ((1 - nu1^2)/E1 + (1 - nu2^2)/E2) [Pa], as in YADE's Ip2 and EDEM."""
+    return 1.0 / ((1.0 - nu1 ** 2) / e1 + (1.0 - nu2 ** 2) / e2)
+
+
+def rolling_stiffness(factor: float, mu_r: float, e_star: float, r_star: float, force: float) -> float:
+    """Rolling stiffness k_r = factor * k_n * (mu_r R*)^2 at normal force ``force`` [N m/rad].
+
+    k_n is the Hertz tangent stiffness 1.5 k_no sqrt(delta) with
+    k_no = 4/3 E* sqrt(R*); factor 2.25 is Ai et al. (2011), Powder Technol. 206.
+    """
+    kno = 4.0 / 3.0 * e_star * math.sqrt(r_star)
+    delta = (force / kno) ** (2.0 / 3.0)
+    kn = 1.5 * kno * math.sqrt(delta)
+    return factor * kn * (mu_r * r_star) ** 2
+
+
+class Model:
+    """Materials, contact engines and grain factory for one parameter set ``p``.
+
+    Parameters
+    ----------
+    p : dict
+        A resolved parameter set (``params.resolve``): SI units.
+    existing : bool
+        Use the materials of a loaded scene (checkpoint) instead of appending new ones.
+    """
+
+    def __init__(self, p: dict, existing: bool = False) -> None:
+        self.p = p
+        self.template = grain_template(p["grain_length"], p["grain_width"], p["grain_thickness"])
+        self.r_member = min(m[1] for m in self.template)
+        self.bounding_radius = p["grain_length"] / 2.0
+        self.dt_rayleigh = rayleigh_time_step(self.r_member, p["density_quinoa"], p["young_quinoa"],
+                                              p["poisson_quinoa"])
+        self.dt = p["timestep_fraction"] * self.dt_rayleigh
+        self.grain_volume = template_volume(self.template)
+        self.grain_mass = self.grain_volume * p["density_quinoa"]
+        e_qq = effective_modulus(p["young_quinoa"], p["poisson_quinoa"], p["young_quinoa"], p["poisson_quinoa"])
+        e_qp = effective_modulus(p["young_quinoa"], p["poisson_quinoa"], p["young_pla"], p["poisson_pla"])
+        # Characteristic load for k_r: the weight of about ten grains (a heap a few grains deep).
+        force = 10.0 * self.grain_mass * GRAVITY
+        self.kr_qq = rolling_stiffness(p["rolling_stiffness_factor"], max(p["mu_r_qq"], 1e-3), e_qq,
+                                       self.r_member / 2.0, force)
+        # Facets: Ig2_Facet_Sphere_ScGeom uses refR1 = 2 r, so R* = 2r/3 in the Hertz law.
+        self.kr_qp = rolling_stiffness(p["rolling_stiffness_factor"], max(p["mu_r_qp"], 1e-3), e_qp,
+                                       2.0 * self.r_member / 3.0, force)
+        if existing:
+            labels = [m.label for m in O.materials]
+            self.quinoa, self.pla = labels.index("quinoa"), labels.index("pla")
+        else:
+            self.quinoa = O.materials.append(FrictMat(
+                label="quinoa", young=p["young_quinoa"], poisson=p["poisson_quinoa"],
+                density=p["density_quinoa"], frictionAngle=math.atan(p["mu_s_qq"])))
+            self.pla = O.materials.append(FrictMat(
+                label="pla", young=p["young_pla"], poisson=p["poisson_pla"],
+                density=p["density_pla"], frictionAngle=math.atan(p["mu_s_qp"])))
+
+    # -- contact law -----------------------------------------------------------------
+    def per_pair(self, qq: float, qp: float) -> MatchMaker:
+        """A MatchMaker giving ``qq`` to quinoa-quinoa and ``qp`` to quinoa-PLA pairs."""
+        q, s = self.quinoa, self.pla
+        return MatchMaker(matches=((q, q, qq), (q, s, qp), (s, s, qp)))
+
+    def engines(self, extra: list | None = None) -> list:
+        """ForceResetter, collider, Hertz-Mindlin interaction loop, Newton; then ``extra``."""
+        p = self.p
+        ip2 = Ip2_FrictMat_FrictMat_MindlinPhys(
+            en=self.per_pair(p["restitution_qq"], p["restitution_qp"]),
+            es=self.per_pair(p["restitution_qq"], p["restitution_qp"]),
+            frictAngle=self.per_pair(math.atan(p["mu_s_qq"]), math.atan(p["mu_s_qp"])),
+            # maxBendPl = eta * Rmean; Rmean = r for two equal members: cap = mu_r_qq r |Fn|.
+            krot=self.kr_qq, eta=p["mu_r_qq"], ktwist=0.0)
+        return [
+            ForceResetter(),
+            InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()],
+                                  verletDist=0.25 * self.r_member),
+            InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom()], [ip2],
+                            [Law2_ScGeom_MindlinPhys_Mindlin(includeMoment=True)]),
+            NewtonIntegrator(gravity=(0.0, 0.0, -GRAVITY), damping=0.0, label="newton"),
+        ] + list(extra or [])
+
+    def fix_pla_contacts(self, facet_ids: list[int]) -> int:
+        """Give quinoa-PLA contacts their own rolling cap and stiffness.
+
+        YADE has one ``eta`` per functor, so new facet contacts start with the
+        quinoa-quinoa cap ``mu_r_qq * 1.5 r``; this sets ``mu_r_qp * r`` (the
+        sphere's radius is the rolling arm on a plane, as in EDEM).
+
+        Returns
+        -------
+        int
+            Number of contacts corrected.
+        """
+        cap = self.p["mu_r_qp"] * self.r_member
+        n = 0
+        for fid in facet_ids:
+            for i in O.bodies[fid].intrs():
+                if i.isReal:
+                    i.phys.maxBendPl = cap
+                    i.phys.kr = self.kr_qp
+                    n += 1
+        return n
+
+    # -- grains ------------------------------------------------------------------------
+    def add_grain(self, pos: tuple[float, float, float], quat: tuple[float, float, float, float],
+                  vel: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> int:
+        """Add one quinoa clump at ``pos`` [m] with orientation ``quat`` (w, x, y, z).
+
+        Mass and inertia come from the density with overlaps counted once
+        (discretised); the members then carry the clump's mass so that the
+        Mindlin damping gives the input restitution.
+
+        Returns
+        -------
+        int
+            The clump's body id.
+        """
+        w, x, y, z = quat
+        q = yade.Quaternion(w, x, y, z)
+        q.normalize()
+        centre = yade.Vector3(*pos)
+        spheres = [utils.sphere(centre + q * yade.Vector3(*c), r, material=self.quinoa)
+                   for c, r in self.template]
+        cid, members = O.bodies.appendClumped(spheres, discretization=CLUMP_DISCRETIZATION)
+        st = O.bodies[cid].state
+        st.vel = yade.Vector3(*vel)
+        for m in members:
+            O.bodies[m].state.mass = st.mass
+        return cid
+
+
+def random_quaternions(rng: np.random.Generator, n: int) -> np.ndarray:
+    """``n`` uniformly random unit quaternions (w, x, y, z) (Shoemake 1992)."""
+    u1, u2, u3 = rng.random((3, n))
+    a, b = np.sqrt(1.0 - u1), np.sqrt(u1)
+    return np.column_stack([b * np.cos(2 * np.pi * u3), a * np.sin(2 * np.pi * u2),
+                            a * np.cos(2 * np.pi * u2), b * np.sin(2 * np.pi * u3)])
+
+
+def facet(vertices: list[tuple[float, float, float]], material: int) -> int:
+    """Append one fixed facet and return its id."""
+    return O.bodies.append(utils.facet([yade.Vector3(*v) for v in vertices], material=material,
+                                       fixed=True, wire=False))
+
+
+def disc_facet(radius: float, z: float, material: int) -> int:
+    """One equilateral triangle whose inscribed circle is the disc of ``radius`` at height ``z``.
+
+    A single facet: a grain under the funnel outlet touches one facet, not a
+    fan of them (a fan's centre vertex multiplied contact forces 40 times).
+    """
+    rc = 2.0 * radius  # circumradius of the equilateral triangle with inradius `radius`
+    verts = [(rc * math.cos(t), rc * math.sin(t), z) for t in np.radians([90.0, 210.0, 330.0])]
+    return facet(verts, material)
+
+
+def cone_facets(r_bottom: float, z_bottom: float, r_top: float, z_top: float, segments: int,
+                material: int) -> list[int]:
+    """Side of a truncated cone (axis z) as ``2 * segments`` facets, no caps."""
+    ids = []
+    th = np.linspace(0.0, 2.0 * np.pi, segments + 1)
+    for t0, t1 in zip(th[:-1], th[1:]):
+        b0 = (r_bottom * math.cos(t0), r_bottom * math.sin(t0), z_bottom)
+        b1 = (r_bottom * math.cos(t1), r_bottom * math.sin(t1), z_bottom)
+        u0 = (r_top * math.cos(t0), r_top * math.sin(t0), z_top)
+        u1 = (r_top * math.cos(t1), r_top * math.sin(t1), z_top)
+        ids.append(facet([b0, b1, u1], material))
+        ids.append(facet([b0, u1, u0], material))
+    return ids

@@ -1,0 +1,346 @@
+"""Funnel-injection angle-of-repose test of quinoa grains: one run.
+
+Usage (module form of yade: opens no network port)::
+
+    /usr/bin/python3 yade_scripts/repose.py PARAMS.json OUTDIR
+
+PARAMS.json gives the eight Table-2 factors and optionally a ``profile`` and
+overrides of its settings (``yade_scripts/params.py`` lists every key with unit
+and range).  OUTDIR receives ``params.json`` (the resolved inputs with units),
+``result.json``, ``heap.csv``, ``heap.vtk`` and ``yade.log``.  A checkpoint is
+saved every ``checkpoint_interval_s`` of simulated time; started again on the
+same OUTDIR the run resumes from it.  A finished run is never overwritten.
+
+Exit status: 0 done (or already done), 2 bad input, 3 simulation failed
+(``result.json`` says why), 4 OUTDIR holds a different finished run, 1 crash.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import resource
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import params as P  # noqa: E402  (pure Python: validation before yade loads)
+from runfiles import atomic_write_json  # noqa: E402
+
+CHECKPOINT = "checkpoint.yade.gz"
+
+
+def load_params(path: Path) -> dict:
+    """Read and validate a parameter file; raise ``P.ParamError`` with the key at fault."""
+    try:
+        raw = json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise P.ParamError(f"parameter file {path} does not exist")
+    except json.JSONDecodeError as exc:
+        raise P.ParamError(f"parameter file {path} is not valid JSON: {exc}")
+    return P.resolve(raw)
+
+
+def params_echo(p: dict) -> dict:
+    """The resolved inputs with their units (``params.json``)."""
+    return {"params": p, "units": {k: P.UNITS[k] for k in p}}
+
+
+class Log:
+    """Progress lines to stdout and OUTDIR/yade.log."""
+
+    def __init__(self, path: Path) -> None:
+        self.fh = open(path, "a", encoding="utf-8")
+
+    def __call__(self, msg: str) -> None:
+        line = f"[{time.strftime('%H:%M:%S')}] {msg}"
+        print(line, flush=True)
+        self.fh.write(line + "\n")
+        self.fh.flush()
+
+
+class Repose:
+    """The scene, its stages (generate, clean up, stop, checkpoint) and the measurement.
+
+    Stages run as PyRunners calling methods of the module-level object ``run``,
+    so a checkpoint loaded later finds them again.
+    """
+
+    def __init__(self, p: dict, outdir: Path, log: Log) -> None:
+        import numpy as np
+        import quinoa as Q
+
+        self.np, self.Q, self.O = np, Q, Q.O
+        self.p, self.outdir, self.log = p, outdir, log
+        R = p["chassis_diameter"] / 2.0
+        self.R = R
+        self.z_outlet = p["outlet_height"]
+        rt, ro = p["funnel_top_diameter"] / 2.0, p["outlet_diameter"] / 2.0
+        self.z_top = self.z_outlet + (rt - ro) / math.tan(math.radians(p["funnel_half_angle_deg"]))
+        self.r_top, self.r_out = rt, ro
+        self.state = {"generated": 0, "removed": 0, "rest_since": None,
+                      "stop_reason": None, "wall_time_s": 0.0, "segments": 0,
+                      "rng": None, "grains": []}
+
+    # -- set-up ------------------------------------------------------------------------
+    def build(self) -> None:
+        """A new scene: materials, chassis disc, funnel, engines."""
+        from yade.wrapper import PyRunner
+
+        Q, O, p = self.Q, self.O, self.p
+        O.reset()
+        self.model = Q.Model(p)
+        self.facets = [Q.disc_facet(self.R, 0.0, self.model.pla)]
+        # 48 segments: the polygonal funnel's radius is within 0.2 % of the circle's.
+        self.facets += Q.cone_facets(self.r_out, self.z_outlet, self.r_top, self.z_top, 48, self.model.pla)
+        O.dt = self.model.dt
+        steps = lambda seconds: max(1, int(round(seconds / O.dt)))  # noqa: E731
+        O.engines = self.model.engines([
+            PyRunner(iterPeriod=steps(0.005), command="run.generate()", label="generator"),
+            PyRunner(iterPeriod=p["rolling_fix_period"], command="run.fix_contacts()"),
+            PyRunner(iterPeriod=steps(0.005), command="run.housekeeping()", label="housekeeper"),
+            PyRunner(iterPeriod=steps(p["checkpoint_interval_s"]), command="run.checkpoint()",
+                     label="checkpointer"),
+        ])
+        self.rng = self.np.random.default_rng(p["seed"])
+        self.generate()
+
+    def resume(self, path: Path) -> None:
+        """Load the checkpoint and the Python-side state saved inside it."""
+        from yade.wrapper import Facet
+
+        Q, O = self.Q, self.O
+        O.load(str(path))
+        self.state = json.loads(O.tags["run_state"])
+        self.model = Q.Model(self.p, existing=True)
+        self.facets = [b.id for b in O.bodies if isinstance(b.shape, Facet)]
+        self.rng = self.np.random.default_rng()
+        self.rng.bit_generator.state = self.state["rng"]
+        self.log(f"resumed from {path.name} at t = {O.time:.4f} s, step {O.iter}, "
+                 f"{self.state['generated']} grains generated")
+
+    # -- stages (PyRunners) ------------------------------------------------------------
+    def generate(self) -> None:
+        """Add the grains due by now (rate x time) above the funnel, without overlaps."""
+        np, O, p = self.np, self.O, self.p
+        due = min(p["n_grains"], int(p["generation_rate"] * O.time) + 1)
+        todo = due - self.state["generated"]
+        if todo <= 0:
+            return
+        rb = self.model.bounding_radius
+        z0 = self.z_top + rb + 0.5e-3
+        height = 6.0 * rb
+        rz = self.r_top - rb - 0.5e-3
+        near = [O.bodies[c].state.pos for c in self.state["grains"][-400:] if O.bodies[c] is not None]
+        taken = [np.array(v) for v in near if v[2] > z0 - 2.5 * rb]
+        quats = self.Q.random_quaternions(self.rng, todo)
+        for k in range(todo):
+            for _ in range(30):
+                u = self.rng.random(3)
+                rr, th = rz * math.sqrt(u[0]), 2.0 * math.pi * u[1]
+                cand = np.array([rr * math.cos(th), rr * math.sin(th), z0 + height * u[2]])
+                if all(((cand - t) ** 2).sum() > (2.05 * rb) ** 2 for t in taken):
+                    break
+            else:
+                break  # zone full: the rest waits for the next call
+            taken.append(cand)
+            cid = self.model.add_grain(tuple(cand), tuple(quats[k]))
+            self.state["grains"].append(cid)
+            self.state["generated"] += 1
+
+    def fix_contacts(self) -> None:
+        """Quinoa-PLA rolling caps (one ``eta`` per functor in YADE)."""
+        self.model.fix_pla_contacts(self.facets)
+
+    def housekeeping(self) -> None:
+        """Remove grains past the chassis rim, detect blow-up, rest and the time limit."""
+        O, p = self.O, self.p
+        alive, in_funnel = [], 0
+        for cid in self.state["grains"]:
+            b = O.bodies[cid]
+            if b is None:
+                continue
+            x, y, z = b.state.pos
+            if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+                return self.stop("blow_up_nonfinite_position")
+            if math.hypot(x, y) > self.R or z < -0.01:
+                O.bodies.erase(cid, True)
+                self.state["removed"] += 1
+                continue
+            alive.append(cid)
+            in_funnel += z > self.z_outlet
+        self.state["grains"] = alive
+        ke = self.Q.utils.kineticEnergy()
+        if not math.isfinite(ke):
+            return self.stop("blow_up_nonfinite_energy")
+        scale = max(len(alive), 1) * self.model.grain_mass * self.Q.GRAVITY * p["grain_length"]
+        ke_norm = ke / scale
+        done_feeding = self.state["generated"] >= p["n_grains"] and in_funnel == 0
+        if done_feeding and ke_norm < p["ke_threshold"]:
+            if self.state["rest_since"] is None:
+                self.state["rest_since"] = O.time
+            elif O.time - self.state["rest_since"] >= p["rest_window_s"]:
+                return self.stop("rest")
+        else:
+            self.state["rest_since"] = None
+        if O.time >= p["max_time_s"]:
+            return self.stop("max_time")
+        self.state["checks"] = self.state.get("checks", 0) + 1
+        if self.state["checks"] % 20 == 0:
+            self.log(f"t = {O.time:.3f} s  step {O.iter}  generated {self.state['generated']}  "
+                     f"on chassis/in flight {len(alive) - in_funnel}  in funnel {in_funnel}  "
+                     f"removed {self.state['removed']}  KE/(N m g L) = {ke_norm:.2e}")
+
+    def stop(self, reason: str) -> None:
+        self.state["stop_reason"] = reason
+        self.O.pause()
+
+    def checkpoint(self) -> None:
+        """Save the scene with the Python state inside, atomically."""
+        import os
+
+        O = self.O
+        self.state["rng"] = self.rng.bit_generator.state
+        self.state["wall_time_s"] += time.time() - self.t_wall
+        self.t_wall = time.time()
+        O.tags["run_state"] = json.dumps(self.state)
+        tmp = self.outdir / f".tmp.{os.getpid()}.{CHECKPOINT}"
+        O.save(str(tmp))
+        os.replace(tmp, self.outdir / CHECKPOINT)
+
+    # -- run and measure ---------------------------------------------------------------
+    def run(self) -> None:
+        self.t_wall = time.time()
+        self.state["segments"] += 1
+        self.O.run(-1, True)
+        self.state["wall_time_s"] += time.time() - self.t_wall
+
+    def grains_arrays(self):
+        """Centres (n, 3) [m] and orientations (n, 4: w, x, y, z) of the grains alive."""
+        np, O = self.np, self.O
+        pos, quat = [], []
+        for cid in self.state["grains"]:
+            b = O.bodies[cid]
+            if b is None:
+                continue
+            pos.append(tuple(b.state.pos))
+            q = b.state.ori
+            axis, angle = q.toAxisAngle()
+            s = math.sin(angle / 2.0)
+            quat.append((math.cos(angle / 2.0), axis[0] * s, axis[1] * s, axis[2] * s))
+        return np.array(pos).reshape(-1, 3), np.array(quat).reshape(-1, 4)
+
+    def finish(self) -> dict:
+        """Measure the heap, write heap.csv, heap.vtk and result.json."""
+        import heapmeasure as H
+        from runfiles import write_heap_csv, write_vtk_spheres
+
+        np, p = self.np, self.p
+        pos, quat = self.grains_arrays()
+        offsets = np.array([m[0] for m in self.model.template])
+        radii = np.array([m[1] for m in self.model.template])
+        on = pos[:, 2] < self.z_outlet if len(pos) else np.zeros(0, bool)
+        top = H.grain_tops(pos, quat, offsets, radii) if len(pos) else np.zeros(0)
+        ang = H.heap_angles(pos[on, 0], pos[on, 1], top[on], p["chassis_diameter"], p["grain_length"])
+        write_heap_csv(self.outdir / "heap.csv", pos, quat, top)
+        centres = H.member_positions(pos, quat, offsets) if len(pos) else np.zeros((0, 3))
+        write_vtk_spheres(self.outdir / "heap.vtk", centres, np.tile(radii, len(pos)),
+                          np.repeat(np.arange(len(pos)), len(radii)))
+        reason = self.state["stop_reason"]
+        ok = reason == "rest" and int(on.sum()) > 0 and math.isfinite(ang["angle_height_deg"])
+        ext = self.Q.template_extents(self.model.template)
+        measured = (1.803e-3, 1.711e-3, 1.150e-3)
+        size_err = [abs(a - b) / b * 100.0 for a, b in zip(ext, measured)]
+        result = {
+            "status": "ok" if ok else "failed",
+            "stop_reason": reason,
+            "profile": p["profile"],
+            "angle_height_deg": ang["angle_height_deg"],
+            "angle_profile_deg": ang["angle_profile_deg"],
+            "heap_height_mm": ang["heap_height_mm"],
+            "grains_generated": self.state["generated"],
+            "grains_on_chassis": int(on.sum()),
+            "grains_removed": self.state["removed"],
+            "simulated_time_s": self.O.time,
+            "steps": self.O.iter,
+            "time_step_s": self.O.dt,
+            "rayleigh_time_step_s": self.model.dt_rayleigh,
+            "wall_time_s": self.state["wall_time_s"],
+            "run_segments": self.state["segments"],
+            "peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+            "seed": p["seed"],
+            "yade_version": self.Q.YADE_VERSION,
+            "grain_mass_kg": self.model.grain_mass,
+            "grain_extents_mm": [e * 1e3 for e in ext],
+            "grain_size_error_pct": {"length": size_err[0], "width": size_err[1],
+                                     "thickness": size_err[2], "mean": sum(size_err) / 3.0},
+            "funnel": {"outlet_z_m": self.z_outlet, "top_z_m": self.z_top,
+                       "top_diameter_m": p["funnel_top_diameter"],
+                       "half_angle_deg": p["funnel_half_angle_deg"]},
+            "profile_fit_r2": ang["profile_fit_r2"],
+            "surface_profile": ang["surface_profile"],
+            "params": p,
+        }
+        atomic_write_json(self.outdir / "result.json", result)
+        ckpt = self.outdir / CHECKPOINT
+        if ok and ckpt.exists():
+            ckpt.unlink()
+        return result
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 epilog="Keys, units and ranges: yade_scripts/params.py")
+    ap.add_argument("params", type=Path, help="parameter file (JSON object)")
+    ap.add_argument("outdir", type=Path, help="run folder to write (or resume)")
+    args = ap.parse_args(argv)
+    try:
+        p = load_params(args.params)
+    except P.ParamError as exc:
+        print(f"error: {args.params}: {exc}", file=sys.stderr)
+        return 2
+    outdir = args.outdir
+    outdir.mkdir(parents=True, exist_ok=True)
+    result_path = outdir / "result.json"
+    if result_path.exists():
+        try:
+            old = json.loads(result_path.read_text())
+        except json.JSONDecodeError:
+            old = {}
+        if old.get("params") == p and old.get("status") == "ok":
+            print(f"{outdir}: already complete (angle {old['angle_height_deg']:.2f} deg)")
+            return 0
+        if old.get("params") != p:
+            print(f"error: {outdir} holds a finished run with other parameters; "
+                  "refusing to overwrite it (use another folder)", file=sys.stderr)
+            return 4
+        result_path.unlink()  # the same parameters, failed before: run again
+    ckpt = outdir / CHECKPOINT
+    echo_path = outdir / "params.json"
+    if ckpt.exists() and echo_path.exists() and json.loads(echo_path.read_text()).get("params") != p:
+        print(f"error: {outdir} holds a checkpoint of other parameters; use another folder",
+              file=sys.stderr)
+        return 4
+    atomic_write_json(echo_path, params_echo(p))
+    log = Log(outdir / "yade.log")
+    import __main__
+
+    run = Repose(p, outdir, log)
+    __main__.run = run  # PyRunner commands are evaluated in __main__
+    if ckpt.exists():
+        run.resume(ckpt)
+    else:
+        run.build()
+        log(f"new run: profile {p['profile']}, {p['n_grains']} grains, dt = {run.O.dt:.3e} s "
+            f"({p['timestep_fraction']:.2f} T_R), funnel {run.z_outlet * 1e3:.0f}-{run.z_top * 1e3:.1f} mm")
+    run.run()
+    result = run.finish()
+    log(f"stop: {result['stop_reason']}; angle (Eq. 1) {result['angle_height_deg']} deg, "
+        f"profile {result['angle_profile_deg']} deg; {result['grains_on_chassis']} grains on the "
+        f"chassis, {result['grains_removed']} removed; {result['wall_time_s']:.1f} s wall")
+    return 0 if result["status"] == "ok" else 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())

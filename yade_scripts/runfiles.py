@@ -1,0 +1,62 @@
+"""Files of a run folder, written atomically (temp file + rename). Standard library + numpy."""
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def _jsonable(obj: Any) -> Any:
+    """NaN/inf become null so the file is strict JSON."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return _jsonable(obj.item())
+    return obj
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` so that a reader never sees a partial file."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "w", encoding="utf-8") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def atomic_write_json(path: Path, obj: Any) -> None:
+    """Strict JSON (NaN -> null), indented, written atomically."""
+    atomic_write_text(path, json.dumps(_jsonable(obj), indent=2, sort_keys=False, allow_nan=False) + "\n")
+
+
+def write_heap_csv(path: Path, pos: np.ndarray, quat: np.ndarray, top: np.ndarray) -> None:
+    """One row per grain: centre [m], orientation quaternion (w, x, y, z), top height [m]."""
+    lines = ["grain,x_m,y_m,z_m,qw,qx,qy,qz,top_z_m"]
+    for i, (p, q, t) in enumerate(zip(pos, quat, top)):
+        lines.append(",".join([str(i)] + [f"{v:.7e}" for v in (*p, *q, t)]))
+    atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+def write_vtk_spheres(path: Path, centres: np.ndarray, radii: np.ndarray, grain: np.ndarray) -> None:
+    """Legacy VTK polydata of the member spheres (ParaView: Glyph, scale by ``radius``)."""
+    n = len(centres)
+    out = ["# vtk DataFile Version 3.0", "quinoa heap: clump member spheres", "ASCII",
+           "DATASET POLYDATA", f"POINTS {n} double"]
+    out += [f"{x:.7e} {y:.7e} {z:.7e}" for x, y, z in centres]
+    out.append(f"VERTICES {n} {2 * n}")
+    out += [f"1 {i}" for i in range(n)]
+    out += [f"POINT_DATA {n}", "SCALARS radius double 1", "LOOKUP_TABLE default"]
+    out += [f"{r:.7e}" for r in radii]
+    out += ["SCALARS grain int 1", "LOOKUP_TABLE default"]
+    out += [str(int(g)) for g in grain]
+    atomic_write_text(path, "\n".join(out) + "\n")
