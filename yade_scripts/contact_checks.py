@@ -43,7 +43,7 @@ def big_plane(m: Q.Model, z: float = 0.0, half: float = 0.05) -> int:
     return Q.facet([(-half, -half, z), (3 * half, -half, z), (-half, 3 * half, z)], m.pla)
 
 
-def drop(body: str, target: str, e: float, height: float) -> dict:
+def drop(body: str, target: str, e: float, height: float, mass_fix: bool = True) -> dict:
     """Drop a sphere or a clump (one member lowest, under its centre of mass) from ``height``.
 
     The clump is turned so that its member at +x points down: the contact
@@ -69,7 +69,7 @@ def drop(body: str, target: str, e: float, height: float) -> dict:
         # moving a clump after creation leaves its members behind for one step.
         s = math.sqrt(0.5)
         lowest = m.p["grain_length"] / 2.0
-        bid = m.add_grain((0.0, 0.0, floor + lowest + height), (s, 0.0, -s, 0.0))
+        bid = m.add_grain((0.0, 0.0, floor + lowest + height), (s, 0.0, -s, 0.0), mass_fix=mass_fix)
     rec = {"v_free": None, "v_in": None, "v_out": None, "apex": None, "contact": False}
     members = [bid] if body == "sphere" else list(O.bodies[bid].shape.members.keys())
 
@@ -94,6 +94,7 @@ def drop(body: str, target: str, e: float, height: float) -> dict:
     e_h = math.sqrt(rec["apex"] / height) if rec["apex"] is not None and rec["apex"] > 0 else None
     e_v = rec["v_out"] / rec["v_in"] if rec["v_out"] is not None else None
     return {"check": "drop", "body": body, "target": target, "e_input": e, "height_m": height,
+            "mass_fix": mass_fix,
             "e_height": e_h, "e_velocity": e_v, "v_in": rec["v_in"], "v_out": rec["v_out"]}
 
 
@@ -180,6 +181,7 @@ def main(argv: list[str] | None = None) -> int:
     d.add_argument("--target", choices=["pla", "quinoa"], default="pla")
     d.add_argument("--e", type=float, default=0.5, help="input restitution")
     d.add_argument("--height", type=float, default=0.01, help="drop height H [m]")
+    d.add_argument("--no-mass-fix", action="store_true", help="leave YADE's clump member masses")
     t = sub.add_parser("tilt", help="grain on a tilted PLA plane")
     t.add_argument("--angle-deg", type=float, required=True)
     t.add_argument("--mu", type=float, default=0.5, help="static friction quinoa-PLA")
@@ -189,7 +191,7 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_parser("pairs", help="contact physics of quinoa-quinoa vs quinoa-PLA contacts")
     a = ap.parse_args(argv)
     if a.check == "drop":
-        res = drop(a.body, a.target, a.e, a.height)
+        res = drop(a.body, a.target, a.e, a.height, mass_fix=not a.no_mass_fix)
     elif a.check == "tilt":
         res = tilt(a.angle_deg, a.mu)
     elif a.check == "roll":

@@ -118,13 +118,14 @@ _PAPER: dict[str, Any] = {
     "rolling_fix_period": 20,
 }
 
-# `tiny`: for tests only -- a few hundred grains on a 20 mm chassis, soft grains.
+# `tiny`: for tests only -- 500 grains on a 20 mm chassis 10 mm under the outlet, soft
+# grains (E = 5 / 30 MPa).  Not a physics choice: a heap a test can afford.
 _TINY: dict[str, Any] = _PAPER | {
-    "n_grains": 300,
+    "n_grains": 500,
     "young_quinoa": 5e6,
     "young_pla": 30e6,
     "chassis_diameter": 20e-3,
-    "outlet_height": 20e-3,
+    "outlet_height": 10e-3,
     "funnel_top_diameter": 24e-3,
     "generation_rate": 2000.0,
     "max_time_s": 2.0,

@@ -197,12 +197,14 @@ class Model:
 
     # -- grains ------------------------------------------------------------------------
     def add_grain(self, pos: tuple[float, float, float], quat: tuple[float, float, float, float],
-                  vel: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> int:
+                  vel: tuple[float, float, float] = (0.0, 0.0, 0.0), mass_fix: bool = True) -> int:
         """Add one quinoa clump at ``pos`` [m] with orientation ``quat`` (w, x, y, z).
 
         Mass and inertia come from the density with overlaps counted once
         (discretised); the members then carry the clump's mass so that the
         Mindlin damping gives the input restitution.
+
+        ``mass_fix=False`` leaves YADE's member masses (for the check that shows the trap).
 
         Returns
         -------
@@ -218,8 +220,9 @@ class Model:
         cid, members = O.bodies.appendClumped(spheres, discretization=CLUMP_DISCRETIZATION)
         st = O.bodies[cid].state
         st.vel = yade.Vector3(*vel)
-        for m in members:
-            O.bodies[m].state.mass = st.mass
+        if mass_fix:
+            for m in members:
+                O.bodies[m].state.mass = st.mass
         return cid
 
 

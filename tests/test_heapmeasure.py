@@ -1,0 +1,61 @@
+"""The repose-angle measurement on synthetic heaps of known angle (numpy only)."""
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from analysis.paths import YADE_SCRIPTS
+
+sys.path.insert(0, str(YADE_SCRIPTS))
+import heapmeasure as H  # noqa: E402
+
+D, L = 0.05, 1.8e-3
+
+
+def cone(angle_deg: float, rng: np.random.Generator, n: int = 4000) -> tuple[np.ndarray, ...]:
+    """Grains filling a cone of the given angle on the chassis; tops on the surface layer."""
+    R = D / 2
+    r = R * np.sqrt(rng.random(n))
+    th = 2 * np.pi * rng.random(n)
+    surface = (R - r) * math.tan(math.radians(angle_deg))
+    top = surface - rng.random(n) * 3 * L  # grains below the surface too
+    top = np.clip(top, 0.5e-3, None)
+    return r * np.cos(th), r * np.sin(th), top
+
+
+@pytest.mark.parametrize("angle", [15.0, 28.14, 40.0])
+def test_angles_of_a_known_cone(angle: float) -> None:
+    x, y, top = cone(angle, np.random.default_rng(3))
+    out = H.heap_angles(x, y, top, D, L)
+    # Eq. (1): l is the apex height of the cone, (D/2) tan(angle); the apex search disc
+    # lies a little below it, so allow the slope over the search radius.
+    assert out["angle_height_deg"] == pytest.approx(angle, abs=1.5)
+    assert out["angle_profile_deg"] == pytest.approx(angle, abs=1.0)
+    assert out["profile_fit_r2"] > 0.98
+
+
+def test_single_perched_grain_does_not_decide_height() -> None:
+    x, y, top = cone(28.14, np.random.default_rng(5))
+    base = H.heap_angles(x, y, top, D, L)
+    x2, y2 = np.append(x, 0.0), np.append(y, 0.0)
+    top2 = np.append(top, top.max() + 5 * L)  # one grain far above the apex
+    moved = H.heap_angles(x2, y2, top2, D, L)
+    assert abs(moved["heap_height_mm"] - base["heap_height_mm"]) < 0.2 * L * 1e3
+    assert moved["angle_profile_deg"] == pytest.approx(base["angle_profile_deg"], abs=0.2)
+
+
+def test_flat_layer_has_no_angle() -> None:
+    rng = np.random.default_rng(1)
+    x, y, _ = cone(20.0, rng)
+    out = H.heap_angles(x, y, np.full_like(x, 1.1e-3), D, L)
+    assert out["angle_profile_deg"] == pytest.approx(0.0, abs=0.5)
+
+
+def test_quaternion_rotation_matches_axis_angle() -> None:
+    # 90 degrees about z takes x to y.
+    q = np.array([[math.cos(math.pi / 4), 0, 0, math.sin(math.pi / 4)]])
+    v = np.array([[1.0, 0, 0]])
+    assert np.allclose(H.quat_rotate(q, v)[0, 0], [0, 1, 0])

@@ -1,0 +1,56 @@
+"""Validation of the simulation's parameter files (pure Python: no YADE needed)."""
+from __future__ import annotations
+
+import sys
+
+import pytest
+
+from analysis.paths import YADE_SCRIPTS
+
+sys.path.insert(0, str(YADE_SCRIPTS))
+import params as P  # noqa: E402
+
+from tests.yaderun import MIDDLE  # noqa: E402
+
+
+def test_factors_only_resolves_to_paper_profile() -> None:
+    p = P.resolve(dict(MIDDLE))
+    assert p["profile"] == "paper" and p["n_grains"] == 7000
+    assert p["young_quinoa"] == 390e6 and p["young_pla"] == 2350e6
+    assert p["chassis_diameter"] == 0.05 and p["outlet_diameter"] == 0.01 and p["outlet_height"] == 0.05
+    assert set(p) == set(P.SPECS) | {"profile"}
+
+
+def test_override_and_profile() -> None:
+    p = P.resolve(dict(MIDDLE, profile="tiny", n_grains=123))
+    assert p["profile"] == "tiny" and p["n_grains"] == 123
+
+
+@pytest.mark.parametrize("key,value,fragment", [
+    ("mu_s_qq", -0.1, "[0, inf]"),
+    ("mu_r_qp", -1e-3, "[0, inf]"),
+    ("restitution_qq", 0.0, "(0, 1]"),
+    ("restitution_qp", 1.2, "(0, 1]"),
+    ("poisson_quinoa", 0.5, "[0, 0.5)"),
+    ("poisson_pla", -0.1, "[0, 0.5)"),
+    ("n_grains", 0, "[1,"),
+    ("n_grains", 10.5, "integer"),
+    ("young_quinoa", 0.0, "(0, inf]"),
+    ("young_pla", -5e6, "(0, inf]"),
+    ("mu_s_qp", "0.4", "not a number"),
+])
+def test_bad_values_name_key_and_range(key: str, value, fragment: str) -> None:
+    with pytest.raises(P.ParamError) as exc:
+        P.resolve(dict(MIDDLE, **{key: value}))
+    assert key in str(exc.value) and fragment in str(exc.value)
+
+
+def test_missing_and_unknown_keys() -> None:
+    raw = dict(MIDDLE)
+    del raw["restitution_qp"]
+    with pytest.raises(P.ParamError, match="missing key 'restitution_qp'.*\\(0, 1\\]"):
+        P.resolve(raw)
+    with pytest.raises(P.ParamError, match="unknown key 'mu_s_q'"):
+        P.resolve(dict(MIDDLE, mu_s_q=0.3))
+    with pytest.raises(P.ParamError, match="profile"):
+        P.resolve(dict(MIDDLE, profile="huge"))

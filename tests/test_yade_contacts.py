@@ -1,0 +1,68 @@
+"""Contact checks against theory, with the very functors, materials and fixes of the study.
+
+Real YADE runs (Debian's yade 2023.02a) at the paper's moduli (E = 390 / 2350 MPa)
+and time step (0.20 T_R); each scene is one or two bodies and takes seconds.
+"""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from tests.yaderun import check
+
+pytestmark = pytest.mark.yade
+
+
+@pytest.mark.parametrize("body", ["sphere", "clump"])
+@pytest.mark.parametrize("e", [0.32, 0.455, 0.68])  # Table 2 range of D and the measured 0.455
+def test_drop_on_pla_rebounds_with_input_restitution(body: str, e: float) -> None:
+    res = check("drop", "--body", body, "--target", "pla", "--e", str(e))
+    # Measured the lab's way, e = sqrt(h/H) from the rebound apex.
+    assert res["e_height"] == pytest.approx(e, rel=0.03), res
+    assert res["e_velocity"] == pytest.approx(res["e_height"], rel=0.01)
+
+
+@pytest.mark.parametrize("e", [0.22, 0.347, 0.54])  # Table 2 range of C and the measured 0.347
+def test_clump_on_quinoa_rebounds_with_quinoa_restitution(e: float) -> None:
+    res = check("drop", "--body", "clump", "--target", "quinoa", "--e", str(e))
+    assert res["e_height"] == pytest.approx(e, rel=0.03), res
+
+
+def test_clump_without_mass_fix_bounces_more() -> None:
+    """The trap the mass fix removes: Mindlin damping with the member's own mass."""
+    fixed = check("drop", "--body", "clump", "--target", "pla", "--e", "0.5")
+    raw = check("drop", "--body", "clump", "--target", "pla", "--e", "0.5", "--no-mass-fix")
+    assert raw["e_height"] > 1.1 * fixed["e_height"], (raw, fixed)
+
+
+@pytest.mark.parametrize("mu", [0.38, 0.545])
+def test_grain_on_tilted_pla_holds_below_and_slides_above_atan_mu(mu: float) -> None:
+    crit = math.degrees(math.atan(mu))
+    below = check("tilt", "--angle-deg", str(crit - 1.0), "--mu", str(mu))
+    above = check("tilt", "--angle-deg", str(crit + 1.0), "--mu", str(mu))
+    assert abs(below["displacement_m"]) < 1e-6  # holds: less than a micrometre in 0.2 s
+    # Slides as a Coulomb block: s = g (sin b - mu cos b) t^2 / 2.
+    assert above["displacement_m"] == pytest.approx(above["free_slide_m"], rel=0.1)
+    assert above["displacement_m"] > 1e-4
+
+
+@pytest.mark.parametrize("mu_r,v0", [(0.05, 0.1), (0.124, 0.1), (0.19, 0.15)])
+def test_rolling_sphere_stops_at_theoretical_distance(mu_r: float, v0: float) -> None:
+    res = check("roll", "--mu-r", str(mu_r), "--v0", str(v0))
+    assert res["distance_m"] == pytest.approx(7 * v0 ** 2 / (10 * mu_r * 9.81), rel=0.05)
+    assert abs(res["final_speed"]) < 1e-3 * v0
+
+
+def test_each_pair_gets_its_own_coefficients() -> None:
+    res = check("pairs")
+    inp, r = res["input"], res["r_member"]
+    assert res["qq"] and res["qp"], "the scene must hold both kinds of contact"
+    for c in res["qq"]:
+        assert c["tan_friction"] == pytest.approx(inp["mu_s_qq"])
+        assert c["max_bend"] == pytest.approx(inp["mu_r_qq"] * r)
+    for c in res["qp"]:
+        assert c["tan_friction"] == pytest.approx(inp["mu_s_qp"])
+        assert c["max_bend"] == pytest.approx(inp["mu_r_qp"] * r)
+    # Restitution 0.3 vs 0.6: more damping in quinoa-quinoa contacts.
+    assert res["qq"][0]["betan"] > 1.5 * res["qp"][0]["betan"]

@@ -1,0 +1,54 @@
+"""Helpers for tests that run real YADE scripts (Debian's python3, module form)."""
+from __future__ import annotations
+
+import json
+import subprocess
+from pathlib import Path
+
+from analysis.paths import YADE_PYTHON, YADE_SCRIPTS
+
+MIDDLE = {"poisson_quinoa": 0.25, "poisson_pla": 0.36, "restitution_qq": 0.38, "restitution_qp": 0.50,
+          "mu_s_qq": 0.47, "mu_s_qp": 0.49, "mu_r_qq": 0.12, "mu_r_qp": 0.11}
+
+
+def run_script(name: str, *args: str, timeout: float = 900) -> subprocess.CompletedProcess:
+    """Run ``yade_scripts/NAME`` with Debian's python3 (no yade network listeners)."""
+    return subprocess.run([str(YADE_PYTHON), str(YADE_SCRIPTS / name), *map(str, args)],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def check(name: str, *args: str) -> dict:
+    """Run a contact check and return its JSON line."""
+    cp = run_script("contact_checks.py", name, *args, timeout=300)
+    assert cp.returncode == 0, cp.stderr[-2000:]
+    return json.loads(cp.stdout.strip().splitlines()[-1])
+
+
+def write_params(path: Path, **over) -> Path:
+    path.write_text(json.dumps({**MIDDLE, **over}))
+    return path
+
+
+def listening_sockets(pid: int) -> list[str]:
+    """TCP/UDP sockets in LISTEN state (or bound UDP) owned by process ``pid``, as 'addr:port'."""
+    import os
+
+    inodes = set()
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        try:
+            link = os.readlink(f"/proc/{pid}/fd/{fd}")
+        except OSError:
+            continue
+        if link.startswith("socket:["):
+            inodes.add(link[8:-1])
+    found = []
+    for table, listen_state in (("tcp", "0A"), ("tcp6", "0A"), ("udp", "07"), ("udp6", "07")):
+        try:
+            rows = Path(f"/proc/net/{table}").read_text().splitlines()[1:]
+        except OSError:
+            continue
+        for row in rows:
+            f = row.split()
+            if f[3] == listen_state and f[9] in inodes:
+                found.append(f"{table} {f[1]}")
+    return found
