@@ -7,7 +7,7 @@ Usage (module form of yade: opens no network port)::
 PARAMS.json gives the eight Table-2 factors and optionally a ``profile`` and
 overrides of its settings (``yade_scripts/params.py`` lists every key with unit
 and range).  OUTDIR receives ``params.json`` (the resolved inputs with units),
-``result.json``, ``heap.csv``, ``heap.vtk`` and ``yade.log``.  A checkpoint is
+``result.json``, ``heap.csv``, ``heap.vtk``, ``trace.csv`` and ``yade.log``.  A checkpoint is
 saved every ``checkpoint_interval_s`` of simulated time; started again on the
 same OUTDIR the run resumes from it.  A finished run is never overwritten.
 
@@ -26,9 +26,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import params as P  # noqa: E402  (pure Python: validation before yade loads)
-from runfiles import atomic_write_json  # noqa: E402
+from runfiles import atomic_write_json, atomic_write_text  # noqa: E402
 
 CHECKPOINT = "checkpoint.yade.gz"
+# trace.csv: progress every 4 checks (0.02 s simulated): time [s], step, wall time [s],
+# grains generated, alive (not removed), in the funnel (above the outlet), removed,
+# kinetic energy per grain / (m g L) [1].
+TRACE_COLUMNS = ("t_s", "step", "wall_s", "generated", "alive", "in_funnel", "removed", "ke_norm")
 
 
 def load_params(path: Path) -> dict:
@@ -81,7 +85,7 @@ class Repose:
         self.r_top, self.r_out = rt, ro
         self.state = {"generated": 0, "removed": 0, "rest_since": None,
                       "stop_reason": None, "wall_time_s": 0.0, "segments": 0,
-                      "rng": None, "grains": []}
+                      "checks": 0, "trace": [], "rng": None, "grains": []}
 
     # -- set-up ------------------------------------------------------------------------
     def build(self) -> None:
@@ -186,11 +190,16 @@ class Repose:
             self.state["rest_since"] = None
         if O.time >= p["max_time_s"]:
             return self.stop("max_time")
-        self.state["checks"] = self.state.get("checks", 0) + 1
+        self.state["checks"] += 1
+        if self.state["checks"] % 4 == 0:
+            wall = self.state["wall_time_s"] + time.time() - self.t_wall
+            self.state["trace"].append([round(O.time, 5), O.iter, round(wall, 2), self.state["generated"],
+                                        len(alive), in_funnel, self.state["removed"], ke_norm])
         if self.state["checks"] % 20 == 0:
-            self.log(f"t = {O.time:.3f} s  step {O.iter}  generated {self.state['generated']}  "
-                     f"on chassis/in flight {len(alive) - in_funnel}  in funnel {in_funnel}  "
-                     f"removed {self.state['removed']}  KE/(N m g L) = {ke_norm:.2e}")
+            wall = self.state["wall_time_s"] + time.time() - self.t_wall
+            self.log(f"t = {O.time:.3f} s  step {O.iter}  wall {wall:.0f} s  generated "
+                     f"{self.state['generated']}  below outlet {len(alive) - in_funnel}  in funnel "
+                     f"{in_funnel}  removed {self.state['removed']}  KE/(N m g L) = {ke_norm:.2e}")
 
     def stop(self, reason: str) -> None:
         self.state["stop_reason"] = reason
@@ -244,6 +253,8 @@ class Repose:
         top = H.grain_tops(pos, quat, offsets, radii) if len(pos) else np.zeros(0)
         ang = H.heap_angles(pos[on, 0], pos[on, 1], top[on], p["chassis_diameter"], p["grain_length"])
         write_heap_csv(self.outdir / "heap.csv", pos, quat, top)
+        atomic_write_text(self.outdir / "trace.csv", "\n".join(
+            [",".join(TRACE_COLUMNS)] + [",".join(map(str, r)) for r in self.state["trace"]]) + "\n")
         centres = H.member_positions(pos, quat, offsets) if len(pos) else np.zeros((0, 3))
         write_vtk_spheres(self.outdir / "heap.vtk", centres, np.tile(radii, len(pos)),
                           np.repeat(np.arange(len(pos)), len(radii)))
