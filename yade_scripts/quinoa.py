@@ -29,7 +29,7 @@ from yade.wrapper import (  # noqa: E402
     ForceResetter, FrictMat, InsertionSortCollider, Bo1_Sphere_Aabb, Bo1_Facet_Aabb,
     InteractionLoop, Ig2_Sphere_Sphere_ScGeom, Ig2_Facet_Sphere_ScGeom,
     Ip2_FrictMat_FrictMat_MindlinPhys, Law2_ScGeom_MindlinPhys_Mindlin, NewtonIntegrator,
-    MatchMaker, Omega,
+    MatchMaker, Omega, PyRunner,
 )
 
 O = Omega()

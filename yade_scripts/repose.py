@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import resource
 import sys
 import time
@@ -207,8 +208,6 @@ class Repose:
 
     def checkpoint(self) -> None:
         """Save the scene with the Python state inside, atomically."""
-        import os
-
         O = self.O
         self.state["rng"] = self.rng.bit_generator.state
         self.state["wall_time_s"] += time.time() - self.t_wall
@@ -222,8 +221,20 @@ class Repose:
     def run(self) -> None:
         self.t_wall = time.time()
         self.state["segments"] += 1
+        # Profiling on request only (benchmarks): per-engine times cost a little.
+        self.O.timingEnabled = os.environ.get("QUINOA_TIMING") == "1"
         self.O.run(-1, True)
         self.state["wall_time_s"] += time.time() - self.t_wall
+
+    def engine_times(self) -> dict:
+        """Seconds spent per engine in this segment (``O.timingEnabled``)."""
+        out: dict = {}
+        for i, e in enumerate(self.O.engines):
+            name = e.label or f"{i}:{e.__class__.__name__}"
+            if isinstance(e, self.Q.PyRunner):
+                name = f"PyRunner {e.command}"
+            out[name] = e.execTime / 1e9
+        return out
 
     def grains_arrays(self):
         """Centres (n, 3) [m] and orientations (n, 4: w, x, y, z) of the grains alive."""
@@ -293,6 +304,8 @@ class Repose:
             "surface_profile": ang["surface_profile"],
             "params": p,
         }
+        if self.O.timingEnabled:
+            result["engine_times_s"] = self.engine_times()
         atomic_write_json(self.outdir / "result.json", result)
         ckpt = self.outdir / CHECKPOINT
         if ok and ckpt.exists():
