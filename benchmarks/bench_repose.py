@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import subprocess
 import sys
 import time
@@ -91,6 +92,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a parameter (repeatable); factors default to Table 2's middle levels")
     ap.add_argument("--out", type=Path, required=True, help="run folder")
+    ap.add_argument("--timing", action="store_true", help="per-engine times (O.timingEnabled)")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
     params = dict(MIDDLE, profile=a.profile, **parse_set(a.set))
@@ -100,8 +102,9 @@ def main(argv: list[str] | None = None) -> int:
     pfile = a.out.parent / f"{a.out.name}.params.json"
     pfile.write_text(json.dumps(params, indent=1))
     t = time.time()
+    env = dict(os.environ, OMP_NUM_THREADS="1", QUINOA_TIMING="1" if a.timing else "0")
     cp = subprocess.run([str(YADE_PYTHON), str(REPOSE_SCRIPT), str(pfile), str(a.out)],
-                        capture_output=True, text=True)
+                        capture_output=True, text=True, env=env)
     wall_total = time.time() - t
     if not (a.out / "result.json").exists():
         print(cp.stderr[-2000:], file=sys.stderr)
@@ -112,6 +115,8 @@ def main(argv: list[str] | None = None) -> int:
                                "peak_memory_mb", "angle_height_deg", "angle_profile_deg")}
     fig["steps_per_s"] = res["steps"] / res["wall_time_s"]
     fig["process_wall_s"] = wall_total
+    if "engine_times_s" in res:
+        fig["engine_share_pct"] = {k: 100.0 * v / res["wall_time_s"] for k, v in res["engine_times_s"].items()}
     if res["stop_reason"] == "max_time":
         fig["projection"] = project(res, read_trace(a.out / "trace.csv"), a.after)
     if a.json:
