@@ -7,6 +7,10 @@
     the error has no df) per factor, sorted, with the two-sided t limit at ``--alpha``.
 ``steepest`` (path table with a ``step`` column, else row order = step; ``--measured``)
     ``steepest.png``: response and relative error to the measured value per step.
+``heap``     (a run folder of the repose test; ``--target``)
+    ``heap.png``: the simulated heap seen from the side (every grain at its distance
+    from the axis, signed by x) with its free surface, the cone of the Eq. (1) angle
+    and the target cone, and from above -- like the paper's Fig. 7.
 ``rsm``      (table and options as ``rsm``)
     ``surface_<X>_<Y>.png`` for each interaction kept in the reduced model (surface
     and contours, other factors at the design centre, like the paper's Fig. 6);
@@ -209,8 +213,56 @@ def target_trace(fit: rsm_mod.ModelFit, optimum: dict, out: Path) -> Path:
     return _save(fig, out)
 
 
+def heap_plot(run_dir: Path, target: float, out: Path) -> Path:
+    """Side and top view of a simulated heap with its cone and the target cone (Fig. 7)."""
+    import json
+
+    import pandas as pd
+
+    try:
+        res = json.loads((run_dir / "result.json").read_text())
+        heap = pd.read_csv(run_dir / "heap.csv")
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{run_dir}: not a finished run folder (result.json, heap.csv): {exc}")
+    for col in ("x_m", "y_m", "top_z_m"):
+        if col not in heap.columns:
+            raise InputError(f"{run_dir / 'heap.csv'}: missing column {col!r}")
+    radius = res["params"]["chassis_diameter"] / 2.0 * 1e3
+    x, y, top = heap["x_m"] * 1e3, heap["y_m"] * 1e3, heap["top_z_m"] * 1e3
+    on = (top < res["params"]["outlet_height"] * 1e3) & (np.hypot(x, y) <= radius)
+    r_signed = np.sign(x) * np.hypot(x, y)
+    fig, (side, above) = plt.subplots(1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [1.7, 1]})
+    side.scatter(r_signed[on], top[on], s=4, color="0.45", label="grain tops")
+    prof = res.get("surface_profile") or {}
+    if prof.get("r_mm"):
+        rr, hh = np.array(prof["r_mm"]), np.array(prof["h_mm"])
+        side.plot(np.r_[-rr[::-1], rr], np.r_[hh[::-1], hh], color="tab:blue", lw=1.5, label="free surface")
+    rline = np.array([-radius, 0.0, radius])
+    for angle, style, name in ((res.get("angle_height_deg"), "tab:red", "simulated, Eq. (1)"),
+                               (target, "k", "target")):
+        if angle is not None:
+            h = radius * np.tan(np.radians(angle))
+            side.plot(rline, [0.0, h, 0.0], color=style, ls="--" if name == "target" else "-",
+                      label=f"{name}: {angle:.2f}°")
+    side.axhline(0.0, color="k", lw=0.8)
+    side.set_xlim(-1.05 * radius, 1.05 * radius)
+    side.set_aspect("equal")
+    side.set_xlabel("distance from the axis, signed by x [mm]")
+    side.set_ylabel("height above the chassis [mm]")
+    side.legend(fontsize=7, loc="upper right")
+    sc = above.scatter(x[on], y[on], c=top[on], s=4, cmap="viridis")
+    above.add_patch(plt.Circle((0, 0), radius, fill=False, color="k"))
+    above.set_aspect("equal")
+    above.set_xlabel("x [mm]")
+    above.set_ylabel("y [mm]")
+    fig.colorbar(sc, ax=above, label="grain top [mm]")
+    fig.suptitle(f"{run_dir.name}: {int(on.sum())} grains on the chassis, profile fit "
+                 f"{res.get('angle_profile_deg') or float('nan'):.2f}°")
+    return _save(fig, out)
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Sub-commands ``screen``, ``steepest``, ``rsm``."""
+    """Sub-commands ``screen``, ``steepest``, ``rsm``, ``heap``."""
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = __doc__
     sub = parser.add_subparsers(dest="stage", metavar="STAGE")
@@ -234,6 +286,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, required=True, help="folder for the PNGs")
     p.add_argument("--json", action="store_true", help="print the written paths as JSON")
 
+    p = sub.add_parser("heap", help="a simulated heap beside the target cone (Fig. 7)",
+                       description="heap.png from a repose run folder (result.json, heap.csv).")
+    p.add_argument("run_dir", type=Path)
+    p.add_argument("--target", type=float, default=28.14, help="measured angle [deg]")
+    p.add_argument("--out", type=Path, required=True, help="folder for the PNG")
+    p.add_argument("--json", action="store_true", help="print the written paths as JSON")
+
     p = sub.add_parser("rsm", help="response surfaces, diagnostics, target trace",
                        description="surface_*.png, pred_vs_actual.png, residuals.png and, with "
                        "--target, target_trace.png (options as `rsm`).")
@@ -253,10 +312,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Write the stage's figures and list them."""
-    table = read_table(args.table)
     out: Path = args.out
     written: list[Path] = []
-    if args.stage == "screen":
+    if args.stage == "heap":
+        written.append(heap_plot(args.run_dir, args.target, out / "heap.png"))
+    elif args.stage == "screen":
+        table = read_table(args.table)
         result = screening.screen(
             table, args.response,
             parse_list(args.factors, "--factors") if args.factors is not None else None,
@@ -265,12 +326,14 @@ def main(args: argparse.Namespace) -> int:
         )
         written.append(pareto(result, out / "pareto.png"))
     elif args.stage == "steepest":
+        table = read_table(args.table)
         y = numeric_column(table, args.response)
         step = numeric_column(table, "step") if "step" in table.columns else np.arange(1, len(y) + 1)
         if len(y) < 2:
             raise InputError("a steepest-ascent plot needs at least 2 steps")
         written.append(steepest_plot(step, y, args.measured, args.response, out / "steepest.png"))
     else:
+        table = read_table(args.table)
         symbols = parse_list(args.factors, "--factors")
         if args.target is None and args.reference:
             raise InputError("--reference needs --target")

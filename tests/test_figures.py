@@ -81,3 +81,15 @@ def test_surfaces_and_trace_for_four_factors(tmp_path, k):
     _is_png(figures.surface(fit, 0, 1, "y", tmp_path / "s.png"))
     opt = rsm.solve_target(fit, 21.0)
     _is_png(figures.target_trace(fit, opt, tmp_path / "t.png"))
+
+
+def test_heap_figure_from_a_committed_run(tmp_path, capsys):
+    run = Path(__file__).resolve().parents[1] / "results" / "yade_test" / "reduced_heap"
+    (written,) = _run(capsys, "figures", "heap", str(run), "--out", str(tmp_path))
+    assert written.name == "heap.png"
+    _is_png(written)
+
+
+def test_heap_figure_rejects_a_folder_without_a_run(tmp_path, capsys):
+    assert main(["figures", "heap", str(tmp_path), "--out", str(tmp_path)]) == 2
+    assert "not a finished run folder" in capsys.readouterr().err

@@ -59,3 +59,11 @@ def test_quaternion_rotation_matches_axis_angle() -> None:
     q = np.array([[math.cos(math.pi / 4), 0, 0, math.sin(math.pi / 4)]])
     v = np.array([[1.0, 0, 0]])
     assert np.allclose(H.quat_rotate(q, v)[0, 0], [0, 1, 0])
+
+
+def test_profile_has_no_dip_at_the_axis() -> None:
+    """Small central bins get fewer sectors, so they are not mostly empty cells."""
+    x, y, top = cone(28.14, np.random.default_rng(11))
+    r = np.hypot(x, y)
+    rc, h = H.surface_profile(r, np.arctan2(y, x), top, D / 2, L)
+    assert h[0] >= h[1] - 0.5 * L and h[0] > 0.8 * top.max()

@@ -8,8 +8,10 @@ Two estimates:
   ``max(0.1 R, 1.5 L)`` of the axis (R chassis radius, L grain length), so one
   grain perched on the apex does not decide it.
 * ``angle_profile_deg``: the free surface h(r) -- in radial bins one grain
-  length wide and 12 angular sectors, the highest grain top in each cell, then
-  the median over sectors (an empty cell is the bare chassis, height 0) -- and a
+  length wide, each split into up to 12 angular sectors (fewer near the axis, so
+  that a sector's arc is at least one grain length), the highest grain top in
+  each cell, then the median over the bin's sectors (an empty cell is the bare
+  chassis, height 0) -- and a
   straight line fitted to h(r) over the flanks 0.25 R <= r <= 0.85 R, which
   leaves out the rounded apex and the rim where grains fall off.
 """
@@ -50,11 +52,16 @@ def surface_profile(r: np.ndarray, theta: np.ndarray, top: np.ndarray, radius: f
     if edges[-1] < radius:
         edges = np.append(edges, radius)
     nb = len(edges) - 1
+    centres = 0.5 * (edges[:-1] + edges[1:])
+    # Sectors per bin: arcs at least one grain long, else small central bins are mostly empty.
+    n_sec = np.clip((2 * math.pi * centres / bin_width).astype(int), 1, SECTORS)
     rb = np.clip(np.searchsorted(edges, r, side="right") - 1, 0, nb - 1)
-    sb = np.clip(((theta + math.pi) / (2 * math.pi) * SECTORS).astype(int), 0, SECTORS - 1)
-    cell = np.zeros((nb, SECTORS))
-    np.maximum.at(cell, (rb, sb), np.maximum(top, 0.0))
-    return 0.5 * (edges[:-1] + edges[1:]), np.median(cell, axis=1)
+    sb = np.minimum(((theta + math.pi) / (2 * math.pi) * n_sec[rb]).astype(int), n_sec[rb] - 1)
+    cell = np.full((nb, SECTORS), np.nan)
+    for b in range(nb):
+        cell[b, : n_sec[b]] = 0.0
+    np.fmax.at(cell, (rb, sb), np.maximum(top, 0.0))
+    return centres, np.nanmedian(cell, axis=1)
 
 
 def heap_angles(x: np.ndarray, y: np.ndarray, top: np.ndarray, chassis_diameter: float,
