@@ -19,6 +19,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "verify": ("analysis.verification", "relative errors and t-test of repeated runs vs. a measured value"),
     "figures": ("analysis.figures", "write the PNG figures of a stage"),
     "discrepancy": ("analysis.discrepancy", "model-error study: what explains simulated vs. measured"),
+    "run": ("analysis.driver", "run every row of a design table (one per-run process per row; resumable)"),
 }
 
 
