@@ -20,6 +20,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "figures": ("analysis.figures", "write the PNG figures of a stage"),
     "discrepancy": ("analysis.discrepancy", "model-error study: what explains simulated vs. measured"),
     "run": ("analysis.driver", "run every row of a design table (one per-run process per row; resumable)"),
+    "stage": ("analysis.stages", "one stage of the study (pb, steepest, bbd, verify, report); run_all.sh runs them all"),
 }
 
 

@@ -535,22 +535,31 @@ class DesignResult:
 
 
 class _DirLock:
-    """An exclusive lock on DIR: two drivers never run the same folders."""
+    """An exclusive lock on DIR (``DIR/.driver.lock``, removed when done): two drivers never
+    run the same folders."""
 
     def __init__(self, out: Path) -> None:
         self.path = out / ".driver.lock"
 
     def __enter__(self) -> "_DirLock":
-        self.fh = open(self.path, "a+")
-        try:
-            fcntl.flock(self.fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            self.fh.close()
-            raise InputError(f"{self.path.parent} is being run by another driver; wait for it or "
-                             "use another --out") from None
-        return self
+        for _ in range(5):
+            self.fh = open(self.path, "a+")
+            try:
+                fcntl.flock(self.fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                self.fh.close()
+                raise InputError(f"{self.path.parent} is being run by another driver; wait for it or "
+                                 "use another --out") from None
+            try:
+                if os.stat(self.path).st_ino == os.fstat(self.fh.fileno()).st_ino:
+                    return self
+            except FileNotFoundError:
+                pass
+            self.fh.close()  # locked a file the previous holder had just removed: take the new one
+        raise InputError(f"{self.path}: could not take the lock; is another driver starting there?")
 
     def __exit__(self, *exc: object) -> None:
+        self.path.unlink(missing_ok=True)  # while still holding it (see the inode check above)
         fcntl.flock(self.fh, fcntl.LOCK_UN)
         self.fh.close()
 

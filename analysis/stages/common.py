@@ -1,0 +1,145 @@
+"""What the study's stages share: folders, options, running a design, decisions.
+
+Each stage writes ``<results>/<stage>/``: ``design.csv`` (generated), the run folders,
+``responses.csv`` (the driver's), its analysis as JSON, ``decisions.json``, ``stage.json``
+(the options it ran with and its run counts) and ``figures/``. A stage reads only the
+files of earlier stages, so the chain can stop and restart anywhere; running a stage
+again regenerates the same design, and the driver skips the runs already done.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from analysis import driver
+from analysis.errors import InputError
+from analysis.measured import load_measured, lookup
+from analysis.paths import RESULTS
+from analysis.tables import jsonable
+
+STAGES: tuple[str, ...] = ("pb", "steepest", "bbd", "verify")
+RESPONSE = "angle_height_deg"  # the paper's Eq. (1) angle [deg]
+BASE_SEED = 20240501  # the base seed of the committed doe_tables/ designs
+
+
+class StageFailed(Exception):
+    """Runs of the stage failed: the stage stops (exit status 1) and names them."""
+
+
+def measured_angle() -> float:
+    """The measured repose angle [deg] of ``doe_tables/measured.csv`` (28.14, the paper's)."""
+    return lookup(load_measured(), "repose_angle")
+
+
+def stage_dir(results: Path, stage: str) -> Path:
+    """``<results>/<stage>``."""
+    return Path(results) / stage
+
+
+def add_common(parser: argparse.ArgumentParser, runs: bool = True, target: bool = True) -> None:
+    """``--results``, and for stages that simulate the run options, ``--base-seed``, ``--target``."""
+    parser.add_argument("--results", type=Path, default=RESULTS, help="study folder (default %(default)s)")
+    if runs:
+        parser.add_argument("--base-seed", type=int, default=BASE_SEED,
+                            help="base of the per-run seeds (default %(default)s, as doe_tables/)")
+        driver.add_run_options(parser)
+    if target:
+        parser.add_argument("--target", type=float, default=None,
+                            help="measured repose angle to calibrate to [deg] (default: doe_tables/measured.csv, 28.14)")
+
+
+def target_of(args: argparse.Namespace) -> float:
+    """``--target`` or the measured angle."""
+    return measured_angle() if args.target is None else float(args.target)
+
+
+def write_text(path: Path, text: str) -> None:
+    """Write atomically, and only if the content changes (a rerun leaves files untouched)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.exists() and path.read_text(encoding="utf-8") == text:
+        return
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def write_json(path: Path, obj: Any) -> None:
+    """Strict JSON (NaN -> null), indented; see :func:`write_text`."""
+    write_text(path, json.dumps(jsonable(obj), indent=2, allow_nan=False) + "\n")
+
+
+def read_json(path: Path, stage: str) -> Any:
+    """A JSON file of an earlier ``stage``; a missing one says which stage to run first."""
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"{path} is missing: run the stage '{stage}' first") from None
+
+
+def read_csv(path: Path, stage: str) -> pd.DataFrame:
+    """A CSV table of an earlier ``stage`` (see :func:`read_json`)."""
+    if not Path(path).is_file():
+        raise InputError(f"{path} is missing: run the stage '{stage}' first")
+    return pd.read_csv(path)
+
+
+def decision(value: Any, reason: str, override: str, automatic: bool) -> dict[str, Any]:
+    """A decision record: its value, why, the flag that overrides it, automatic or given."""
+    return {"value": value, "reason": reason, "override": override, "automatic": automatic}
+
+
+def announce(stage: str, name: str, d: dict[str, Any]) -> None:
+    """Print a decision with its reason and how to override it."""
+    how = "automatic" if d["automatic"] else f"given by {d['override']}"
+    print(f"[{stage}] decision: {name} = {d['value']} ({how})\n    why: {d['reason']}\n"
+          f"    to override: {d['override']}")
+
+
+def run_stage_design(stage: str, table: pd.DataFrame, args: argparse.Namespace,
+                     require_all: bool = True) -> pd.DataFrame:
+    """Write the stage's design, run it with the driver, return ``responses.csv``.
+
+    Parameters
+    ----------
+    stage
+        Stage name (the folder under ``--results``).
+    table
+        The design table.
+    args
+        Parsed options of :func:`add_common`.
+    require_all
+        Raise :class:`StageFailed` if any run failed (otherwise the caller decides).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The design joined with the responses.
+    """
+    folder = stage_dir(args.results, stage)
+    design = folder / "design.csv"
+    write_text(design, table.to_csv(index=False, float_format="%.10g"))  # designs.write_table's format
+    options = driver.run_options(args)
+    print(f"[{stage}] {len(table)} runs in {folder} (profile {options.profile})", flush=True)
+    result = driver.run_design(design, folder, options, label=stage)
+    print(f"[{stage}] " + driver.summary(result, "runs"), flush=True)
+    write_json(folder / "stage.json", {
+        "stage": stage, "profile": options.profile, "overrides": options.overrides,
+        "base_seed": args.base_seed, "runs": len(table), "failed": result.failed,
+        "wall_time_s_total": float(np.nansum(pd.to_numeric(result.responses["wall_time_s"], errors="coerce"))),
+    })
+    if require_all and result.failed:
+        raise StageFailed(f"{stage}: {len(result.failed)} of {len(table)} runs failed "
+                          f"({', '.join(result.failed)}); see their driver.log; the stage needs all of them. "
+                          "Run it again to retry them (finished runs are kept).")
+    return result.responses
+
+
+def ok_rows(responses: pd.DataFrame) -> pd.DataFrame:
+    """The rows whose run finished with status ok."""
+    return responses[responses["status"] == "ok"].reset_index(drop=True)

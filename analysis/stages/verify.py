@@ -1,0 +1,99 @@
+"""Stage 4: verification runs at the calibrated point (the paper's three repeats, Fig. 7).
+
+``python -m analysis stage verify [--results DIR] [run options] [--target DEG] [--repeats 3]``
+
+Reads ``bbd/decisions.json`` (the calibrated point, the reduced model's prediction and
+prediction interval there), runs ``--repeats`` simulations at that point with distinct
+seeds (the other factors at their middle level) and compares them with the target:
+relative errors, their mean (the paper's "average error"), one-sample t-test
+(``analysis/verification.py``).
+
+Writes ``<results>/verify/``: ``design.csv``, runs, ``responses.csv``, ``verify.json``,
+``stage.json``, ``figures/heap_<run_id>.png`` (each heap beside the target cone) and
+``figures/predicted_vs_simulated.png``.
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from analysis import figures, verification  # noqa: E402
+from analysis.designs import verification as verification_design  # noqa: E402
+from analysis.stages.common import (RESPONSE, add_common, read_json, run_stage_design, stage_dir,  # noqa: E402
+                                    target_of, write_json)
+from analysis.tables import read_factors  # noqa: E402
+
+
+def predicted_vs_simulated(angles: np.ndarray, run_ids: list[str], predicted: float, interval: list[float],
+                           target: float, out: Path) -> Path:
+    """The repeats' angles beside the model's prediction (with its interval) and the target.
+
+    Parameters
+    ----------
+    angles
+        Simulated angles [deg].
+    run_ids
+        Their run ids.
+    predicted, interval
+        The reduced model's prediction and prediction interval at the point [deg].
+    target
+        Measured angle [deg].
+    out
+        PNG path.
+
+    Returns
+    -------
+    pathlib.Path
+        ``out``.
+    """
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    x = np.arange(len(angles))
+    ax.axhspan(interval[0], interval[1], color="tab:blue", alpha=0.15, label="prediction interval")
+    ax.axhline(predicted, color="tab:blue", label=f"predicted {predicted:.2f}°")
+    ax.axhline(target, color="k", ls="--", label=f"target {target:g}°")
+    ax.plot(x, angles, "o", color="tab:red", label="simulated")
+    ax.axhline(float(np.mean(angles)), color="tab:red", ls=":", label=f"mean {np.mean(angles):.2f}°")
+    ax.set_xticks(x, run_ids)
+    ax.set_ylabel(f"{RESPONSE} [deg]")
+    ax.set_title("Verification: simulated vs predicted")
+    ax.legend(fontsize=7)
+    fig.savefig(out, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return out
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``stage verify``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = __doc__
+    add_common(parser)
+    parser.add_argument("--repeats", type=int, default=3, help="runs at the point (default %(default)s, as the paper)")
+    parser.add_argument("--alpha", type=float, default=0.05, help="t-test level (default %(default)s)")
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the repeats and compare them with the target."""
+    target = target_of(args)
+    optimum = read_json(stage_dir(args.results, "bbd") / "decisions.json", "bbd")["optimum"]
+    table = verification_design(read_factors(), optimum["value"], args.repeats, args.base_seed)
+    responses = run_stage_design("verify", table, args)
+    result = verification.verify(responses, RESPONSE, target, args.alpha)
+    result.update(point=optimum["value"], predicted=optimum["predicted"],
+                  prediction_interval=optimum["prediction_interval"])
+    folder = stage_dir(args.results, "verify")
+    write_json(folder / "verify.json", result)
+    print(f"[verify] mean {result['mean']:.3f} deg vs target {target:g}: mean relative error "
+          f"{result['mean_relative_error_pct']:.2f} %, t-test p = {result['t_test_p']:.3g}")
+    fig = folder / "figures"
+    fig.mkdir(parents=True, exist_ok=True)
+    for rid in responses["run_id"]:
+        figures.heap_plot(folder / rid, target, fig / f"heap_{rid}.png")
+    predicted_vs_simulated(responses[RESPONSE].to_numpy(float), list(responses["run_id"]), optimum["predicted"],
+                           optimum["prediction_interval"], target, fig / "predicted_vs_simulated.png")
+    return 0
