@@ -65,9 +65,10 @@ import sys
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import IO, Any, Callable, Iterable, Iterator
 
 import pandas as pd
 
@@ -241,20 +242,19 @@ def load_design(
     if len(dup):
         raise InputError(f"{path}: run_id {dup.iloc[0]!r} appears more than once; each run needs its own folder")
     table = table.assign(run_id=run_ids)
-    for col in [*symbols, *names, *(d for d in DUMMIES_DEFAULT if d in table.columns)]:
+    for col in [*symbols, *names, *(c for c in (*DUMMIES_DEFAULT, "step") if c in table.columns)]:
         numeric_column(table, col)
-    integer = {}
     for col in ("seed", "replicate"):
         values = numeric_column(table, col)
         bad = [i for i, v in enumerate(values) if v != int(v) or v < 0]
         if bad:
             raise InputError(f"{path}: column '{col}', row {bad[0] + 1} (run_id {run_ids.iloc[bad[0]]}): "
                              f"{values[bad[0]]:g} is not a non-negative integer")
-        integer[col] = [int(v) for v in values]
+    seeds = [int(v) for v in numeric_column(table, "seed")]
     raws, resolved = [], []
     for i in range(len(table)):
         raw: dict[str, Any] = {n: float(table[n].iloc[i]) for n in names}
-        raw.update(profile=options.profile, seed=integer["seed"][i], **options.overrides)
+        raw.update(profile=options.profile, seed=seeds[i], **options.overrides)
         try:
             resolved.append(params.resolve(raw))
         except params.ParamError as exc:
@@ -324,13 +324,14 @@ _RUNNING: dict[int, subprocess.Popen] = {}
 _RUNNING_LOCK = threading.Lock()
 
 
-def _launch(cmd: list[str], log, env: dict[str, str]) -> subprocess.Popen:
+def _launch(cmd: list[str], log: IO[str], env: dict[str, str], lock_fd: int) -> subprocess.Popen:
     # Own session: a timeout kills the whole group. setpriv's parent-death signal kills the
     # run if the driver itself dies (SIGKILL included), so no orphan writes into a folder
-    # that the next driver resumes.
+    # that the next driver resumes; the inherited folder lock covers what remains (a Dask
+    # task abandoned by its client).
     prefix = ["setpriv", "--pdeathsig", "KILL", "--"] if shutil.which("setpriv") else []
     proc = subprocess.Popen(prefix + cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                            env=env, start_new_session=True)
+                            env=env, start_new_session=True, pass_fds=(lock_fd,))
     with _RUNNING_LOCK:
         _RUNNING[proc.pid] = proc
     return proc
@@ -381,6 +382,33 @@ def _last_line(path: Path) -> str:
     return lines[-1][:200] if lines else ""
 
 
+@contextmanager
+def folder_lock(folder: Path) -> Iterator[int | None]:
+    """An exclusive lock on the run folder itself (no lock file); yields its descriptor, or
+    ``None`` while another process holds it. The run inherits the descriptor, so the lock
+    lasts as long as the run, even beyond the thread or Dask task that started it."""
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        yield None
+        return
+    try:
+        yield fd
+    finally:
+        os.close(fd)
+
+
+def _outcome(spec: RunSpec, **values: Any) -> dict[str, Any]:
+    """A row's outcome (see :func:`run_row`), ok unless ``values`` say otherwise."""
+    return {"run_id": spec.run_id, "status": "ok", "failure": "", "skipped": False, "superseded": None,
+            "log": str(Path(spec.folder) / DRIVER_LOG), "wall_s": 0.0, "result": None, **values}
+
+
+BUSY = "another process is running this row right now (its folder is locked); not started"
+
+
 def run_row(spec: RunSpec) -> dict[str, Any]:
     """Run one row in its folder (or skip it): the function the threads and Dask workers call.
 
@@ -397,15 +425,26 @@ def run_row(spec: RunSpec) -> dict[str, Any]:
         ``wall_s`` (this attempt, driver's clock) and ``result`` (``result.json`` or ``None``).
     """
     folder = Path(spec.folder)
-    out: dict[str, Any] = {"run_id": spec.run_id, "status": "ok", "failure": "", "skipped": False,
-                           "superseded": None, "log": str(folder / DRIVER_LOG), "wall_s": 0.0, "result": None}
-    state = folder_state(folder, spec.resolved)
-    if state == "done":
-        out.update(skipped=True, result=_read_json(folder / "result.json"))
-        return out
-    if state == "stale":
-        out["superseded"] = str(supersede(folder))
     folder.mkdir(parents=True, exist_ok=True)
+    moved = None
+    with folder_lock(folder) as fd:
+        if fd is None:
+            return _outcome(spec, status="failed", failure=BUSY)
+        state = folder_state(folder, spec.resolved)
+        if state == "done":
+            return _outcome(spec, skipped=True, result=_read_json(folder / "result.json"))
+        if state == "stale":
+            moved = str(supersede(folder))
+    folder.mkdir(exist_ok=True)
+    with folder_lock(folder) as fd:
+        if fd is None:
+            return _outcome(spec, status="failed", failure=BUSY, superseded=moved)
+        return _outcome(spec, superseded=moved, **_execute(spec, fd))
+
+
+def _execute(spec: RunSpec, lock_fd: int) -> dict[str, Any]:
+    """Start the per-run command on the row's folder, wait (or kill at the time limit), classify."""
+    folder = Path(spec.folder)
     _atomic_write(folder / INPUT_JSON, json.dumps(spec.raw, indent=2) + "\n")
     command = list(spec.command or (str(YADE_PYTHON), str(REPOSE_SCRIPT)))
     cmd = command + [str(folder / INPUT_JSON), str(folder)]
@@ -414,7 +453,7 @@ def run_row(spec: RunSpec) -> dict[str, Any]:
     with open(folder / DRIVER_LOG, "a", encoding="utf-8") as log:
         log.write(f"[driver {time.strftime('%Y-%m-%d %H:%M:%S')}] start: {shlex.join(cmd)}\n")
         log.flush()
-        proc = _launch(cmd, log, env)
+        proc = _launch(cmd, log, env, lock_fd)
         try:
             code = proc.wait(timeout=spec.timeout_s)
             timed_out = False
@@ -424,7 +463,7 @@ def run_row(spec: RunSpec) -> dict[str, Any]:
             timed_out = True
         finally:
             _forget(proc)
-        out["wall_s"] = time.monotonic() - t0
+        wall = time.monotonic() - t0
         if timed_out:
             status, failure, result = "failed", (f"wall-time limit exceeded: killed after {spec.timeout_s:g} s "
                                                  "(a checkpoint, if any, is kept for the next attempt)"), None
@@ -434,9 +473,8 @@ def run_row(spec: RunSpec) -> dict[str, Any]:
                 tail = _last_line(folder / DRIVER_LOG)
                 failure += f": {tail}" if tail else ""
         log.write(f"[driver {time.strftime('%Y-%m-%d %H:%M:%S')}] end: {status}"
-                  f"{' (' + failure + ')' if failure else ''}, {out['wall_s']:.1f} s\n")
-    out.update(status=status, failure=failure, result=result)
-    return out
+                  f"{' (' + failure + ')' if failure else ''}, {wall:.1f} s\n")
+    return {"status": status, "failure": failure, "result": result, "wall_s": wall}
 
 
 # -- the whole design ---------------------------------------------------------------------
@@ -604,7 +642,9 @@ def run_design(design: Path, out: Path, options: RunOptions, label: str | None =
                 outcomes[spec.run_id] = run_row(spec)  # reads the finished result, runs nothing
                 continue
             if state == "stale":  # before any run starts, so the user learns it at once
-                moved.append((spec.run_id, supersede(Path(spec.folder))))
+                with folder_lock(Path(spec.folder)) as fd:
+                    if fd is not None:  # else run_row reports the row busy
+                        moved.append((spec.run_id, supersede(Path(spec.folder))))
             todo.append(spec)
         slots = 1 if options.scheduler else max(1, min(options.workers or os.cpu_count() or 1, len(todo) or 1))
         progress = Progress(label or out.name, len(specs), len(outcomes), slots, stream)
@@ -653,15 +693,17 @@ def _run_dask(specs: list[RunSpec], address: str, finished: Callable[[dict[str, 
     with Client(address, set_as_default=False) as client:
         futures = {client.submit(run_row, s, pure=False, key=f"quinoa-run-{s.run_id}-{os.getpid()}-{time.time_ns()}"): s
                    for s in specs}
-        for fut in dask_completed(list(futures)):
-            spec = futures[fut]
-            try:
-                outcome = fut.result()
-            except Exception as exc:  # worker lost, cancelled: the row failed, the others go on
-                outcome = {"run_id": spec.run_id, "status": "failed", "failure": f"dask: {type(exc).__name__}: {exc}",
-                           "skipped": False, "superseded": None, "log": str(Path(spec.folder) / DRIVER_LOG),
-                           "wall_s": 0.0, "result": None}
-            finished(outcome)
+        try:
+            for fut in dask_completed(list(futures)):
+                spec = futures[fut]
+                try:
+                    outcome = fut.result()
+                except Exception as exc:  # worker lost, cancelled: the row failed, the others go on
+                    outcome = _outcome(spec, status="failed", failure=f"dask: {type(exc).__name__}: {exc}")
+                finished(outcome)
+        except BaseException:  # Ctrl-C: start nothing new (runs already going hold their folder locks)
+            client.cancel(list(futures))
+            raise
 
 
 def summary(result: DesignResult, label: str) -> str:

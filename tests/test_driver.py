@@ -182,6 +182,18 @@ def test_a_changed_row_moves_the_old_folder_aside(fake, tmp_path):
     assert p.returncode == 0 and len(list((out / "_superseded").iterdir())) == 5
 
 
+def test_a_row_being_run_elsewhere_is_not_started_twice(fake, tmp_path):
+    d = design(tmp_path, 2)
+    out = tmp_path / "pb"
+    (out / "pb_02").mkdir(parents=True)
+    with driver.folder_lock(out / "pb_02") as fd:  # as a run of another driver would hold it
+        assert fd is not None
+        p = cli(str(d), "--out", str(out), "--profile", "tiny")
+    assert p.returncode == 1 and "pb_02 (another process is running this row" in p.stdout
+    assert [run for run, _ in events(fake)] == ["pb_01"]
+    assert cli(str(d), "--out", str(out), "--profile", "tiny").returncode == 0
+
+
 BAD = [
     ("unknown symbol", {"add": ("M", 1)}, "'M' is an unknown factor symbol"),
     ("unknown column", {"add": ("colour", "red")}, "unknown column 'colour'"),

@@ -25,6 +25,7 @@ import pandas as pd
 
 from analysis import figures, rsm
 from analysis.designs import box_behnken
+from analysis.driver import params
 from analysis.errors import InputError
 from analysis.stages.common import (RESPONSE, add_common, announce, decision, read_csv, read_json,
                                     run_stage_design, stage_dir, target_of, write_json)
@@ -54,12 +55,23 @@ def levels(steepest: dict, path: pd.DataFrame, automatic: bool) -> tuple[list[st
     if row.empty:
         raise InputError(f"steepest/design.csv has no step {k}")
     centre = np.array([float(row[name].iloc[0]) for name in steepest["parameters"]])
-    inc = np.abs([steepest["increment"][s] for s in symbols])
-    low, high = centre - inc, centre + inc
+    half = np.abs([steepest["increment"][s] for s in symbols])
+    narrowed = []
+    for i, name in enumerate(steepest["parameters"]):
+        # A neighbour beyond the parameter's allowed range (e.g. a friction below 0 next to an
+        # end step): keep the design centred on the best step, half-way to the bound.
+        spec = params.FACTORS[name]
+        room = min(centre[i] - spec.lo, spec.hi - centre[i])
+        if half[i] >= room:
+            narrowed.append(f"{symbols[i]} to +-{room / 2:.4g} (one step, {half[i]:.4g}, would leave its allowed "
+                            f"range {spec.interval()})")
+            half[i] = room / 2
+    low, high = centre - half, centre + half
     value = ", ".join(f"{s} {lo:.4g}-{hi:.4g}" for s, lo, hi in zip(symbols, low, high))
     reason = (f"centre = step {k} of the path ({', '.join(f'{s}={c:.4g}' for s, c in zip(symbols, centre))}); "
-              f"low and high = the neighbouring steps {k - 1} and {k + 1} (one step of "
-              f"{', '.join(f'{s} {i:.4g}' for s, i in zip(symbols, inc))} either side)")
+              f"low and high = the neighbouring steps {k - 1} and {k + 1} (one step either side)")
+    if narrowed:
+        reason += "; narrowed " + "; ".join(narrowed)
     return symbols, low, high, decision(value, reason, "--best-step K (stage steepest)", automatic)
 
 

@@ -162,17 +162,12 @@ def steepest_section(s: dict, results: Path) -> list[str]:
 
 
 def _anova_table(model: dict) -> pd.DataFrame:
-    rows = [{"source": "Model", "sum of squares": model["anova_summary"]["model"]["sum_sq"],
-             "df": model["anova_summary"]["model"]["df"], "F": model["anova_summary"]["model"]["F"],
-             "p": model["anova_summary"]["model"]["p_value"]}]
-    rows += [{"source": t, "sum of squares": a["sum_sq"], "df": a["df"], "F": a["F"], "p": a["p_value"]}
-             for t, a in model["anova"].items()]
     summ = model["anova_summary"]
-    rows += [{"source": name, "sum of squares": summ[key]["sum_sq"], "df": summ[key]["df"],
-              "F": summ[key].get("F"), "p": summ[key].get("p_value")}
-             for name, key in (("Residual", "residual"), ("Lack of fit", "lack_of_fit"),
-                               ("Pure error", "pure_error"), ("Total", "total"))]
-    return pd.DataFrame(rows)
+    sources = [("Model", summ["model"]), *model["anova"].items(), ("Residual", summ["residual"]),
+               ("Lack of fit", summ["lack_of_fit"]), ("Pure error", summ["pure_error"]), ("Total", summ["total"])]
+    return pd.DataFrame([{"source": name, "sum of squares": a["sum_sq"], "df": a["df"],
+                          "mean square": a["sum_sq"] / a["df"] if a["df"] else None,
+                          "F": a.get("F"), "p": a.get("p_value")} for name, a in sources])
 
 
 def equation(model: dict, names: dict[str, str]) -> str:
@@ -353,8 +348,9 @@ def differences(study: dict, factors: pd.DataFrame) -> list[str]:
         out.append(f"Verification: mean relative error {v['mean_relative_error_pct']:.2f} % (paper "
                    f"{PAPER['mean_relative_error_pct']} %); the mean angle {verdict} the measured one "
                    f"(p = {v['t_test_p']:.3g}; the paper: not significant)."
-                   + (" The calibration therefore misses the target by more than the run-to-run scatter: the "
-                      "reduced model is biased at this point; more BBD replicates or a refit would be needed."
+                   + (" The repeats miss the target by more than their own scatter explains: either the "
+                      "reduced model is off at this point or so few repeats underestimate the run-to-run "
+                      "scatter; more repeats (stage verify --repeats) would tell which."
                       if v["significant"] else ""))
     return out or ["Nothing to compare yet."]
 
