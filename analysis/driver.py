@@ -182,7 +182,8 @@ def parse_overrides(items: Iterable[str]) -> dict[str, float]:
         if key == "profile":
             raise InputError("--set profile: use --profile")
         if key not in params.SETTINGS:
-            raise InputError(f"--set {key}: unknown setting; allowed: {', '.join(k for k in params.SETTINGS if k != 'seed')}")
+            allowed = ", ".join(k for k in params.SETTINGS if k != "seed")
+            raise InputError(f"--set {key}: unknown setting; allowed: {allowed}")
         try:
             value = json.loads(text)
         except json.JSONDecodeError:
@@ -664,7 +665,7 @@ def run_design(design: Path, out: Path, options: RunOptions, label: str | None =
 
         write_responses(responses_table(table, outcomes, out), out)
         if todo and options.scheduler:
-            _run_dask(todo, options.scheduler, finished)
+            _run_dask(todo, options.scheduler, finished, progress)
         elif todo:
             _run_threads(todo, slots, finished)
     responses = responses_table(table, outcomes, out)
@@ -686,13 +687,15 @@ def _run_threads(specs: list[RunSpec], workers: int, finished: Callable[[dict[st
             raise
 
 
-def _run_dask(specs: list[RunSpec], address: str, finished: Callable[[dict[str, Any]], None]) -> None:
-    """The same rows as Dask tasks on an existing scheduler."""
+def _run_dask(specs: list[RunSpec], address: str, finished: Callable[[dict[str, Any]], None],
+              progress: Progress) -> None:
+    """The same rows as Dask tasks on an existing scheduler (its worker threads set the ETA)."""
     from distributed import Client, as_completed as dask_completed
 
     with Client(address, set_as_default=False) as client:
-        futures = {client.submit(run_row, s, pure=False, key=f"quinoa-run-{s.run_id}-{os.getpid()}-{time.time_ns()}"): s
-                   for s in specs}
+        progress.slots = max(1, sum(client.nthreads().values()))
+        tag = f"{os.getpid()}-{time.time_ns()}"  # task keys unique per driver call
+        futures = {client.submit(run_row, s, pure=False, key=f"quinoa-run-{s.run_id}-{tag}"): s for s in specs}
         try:
             for fut in dask_completed(list(futures)):
                 spec = futures[fut]

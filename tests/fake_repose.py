@@ -143,7 +143,8 @@ def main(argv: list[str]) -> int:
     lines = ["grain,x_m,y_m,z_m,qw,qx,qy,qz,top_z_m"]
     lines += [f"{i},{x:.7e},{y:.7e},{z:.7e},1,0,0,0,{t:.7e}" for i, ((x, y, z), t) in enumerate(zip(pos, top))]
     (outdir / "heap.csv").write_text("\n".join(lines) + "\n")
-    (outdir / "heap.vtk").write_text("# vtk DataFile Version 3.0\nfake heap\nASCII\nDATASET POLYDATA\nPOINTS 0 double\n")
+    (outdir / "heap.vtk").write_text("# vtk DataFile Version 3.0\nfake heap\nASCII\nDATASET POLYDATA\n"
+                                     "POINTS 0 double\n")
     (outdir / "trace.csv").write_text("t_s,step,wall_s,generated,alive,in_funnel,removed,ke_norm\n")
     failed = mode == "blowup"
     result = {

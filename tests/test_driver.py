@@ -197,7 +197,8 @@ def test_a_row_being_run_elsewhere_is_not_started_twice(fake, tmp_path):
 BAD = [
     ("unknown symbol", {"add": ("M", 1)}, "'M' is an unknown factor symbol"),
     ("unknown column", {"add": ("colour", "red")}, "unknown column 'colour'"),
-    ("outside range", {"cells": {(1, "restitution_qq"): 1.5}}, "restitution_qq = 1.5 is outside the allowed range (0, 1]"),
+    ("outside range", {"cells": {(1, "restitution_qq"): 1.5}},
+     "restitution_qq = 1.5 is outside the allowed range (0, 1]"),
     ("negative friction", {"cells": {(2, "mu_s_qp"): -0.1}}, "mu_s_qp = -0.1 is outside"),
     ("duplicate run_id", {"cells": {(3, "run_id"): "pb_01"}}, "run_id 'pb_01' appears more than once"),
     ("missing actual column", {"drop": "mu_r_qp"}, "missing column 'mu_r_qp'"),

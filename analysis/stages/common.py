@@ -51,7 +51,8 @@ def add_common(parser: argparse.ArgumentParser, runs: bool = True, target: bool 
         driver.add_run_options(parser)
     if target:
         parser.add_argument("--target", type=float, default=None,
-                            help="measured repose angle to calibrate to [deg] (default: doe_tables/measured.csv, 28.14)")
+                            help="measured repose angle to calibrate to [deg] "
+                                 "(default: doe_tables/measured.csv, 28.14)")
 
 
 def target_of(args: argparse.Namespace) -> float:

@@ -239,7 +239,7 @@ def verify_section(s: dict, study: dict, factors: pd.DataFrame, results: Path) -
               f"Mean {v['mean']:.3f}° (sd {v['std']:.3g}°) against the measured {v['measured']:g}°; mean relative "
               f"error {v['mean_relative_error_pct']:.2f} % (s.e. {v['error_of_mean_pct']:.2f}); error of the mean "
               f"{v['relative_error_of_mean_pct']:.2f} %; one-sample t-test t = {v['t']:.3g}, {v['df']} df, "
-              f"p = {v['t_test_p']:.3g} ({'significantly different' if v['significant'] else 'not significantly different'}"
+              f"p = {v['t_test_p']:.3g} ({'' if v['significant'] else 'not '}significantly different"
               f" at α = {v['alpha']:g}). The model predicted {v['predicted']:.3f}° (prediction interval "
               f"{v['prediction_interval'][0]:.2f}–{v['prediction_interval'][1]:.2f}°).", "",
               f"Paper: {', '.join(map(str, PAPER['verification']))}°, mean {paper_mean:.2f}°, average error "

@@ -82,7 +82,8 @@ def choose_step(steps: np.ndarray, rel: np.ndarray, failed: list[int], override:
     skipped = f"; failed steps left out: {', '.join(map(str, failed))}" if failed else ""
     if override is not None:
         if override not in set(steps.astype(int)):
-            raise InputError(f"--best-step: {override} is not a finished step ({', '.join(map(str, steps.astype(int)))})")
+            done = ", ".join(map(str, steps.astype(int)))
+            raise InputError(f"--best-step: {override} is not a finished step ({done})")
         return decision(override, f"given on the command line; relative errors {table}{skipped}",
                         "--best-step K", automatic=False)
     best = int(steps[int(np.argmin(rel))])
