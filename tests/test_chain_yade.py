@@ -1,7 +1,7 @@
 """The study chain with real YADE, `tiny` profile, reduced designs (slow; ./run_tests.sh --slow).
 
 Plackett–Burman over E, F, G with one dummy (8 + 1 runs), a 3-step path, a Box–Behnken
-design with 2 centre points (14 runs) and 2 verification repeats, 300 grains per heap:
+design with 2 centre points (14 runs) and 2 verification repeats, 200 grains per heap:
 28 YADE runs. A tiny heap is not quinoa's, so the target is the mean screening angle,
 which the path then crosses. What is checked is the chain on real runs, not the physics.
 """
@@ -31,7 +31,7 @@ def stage(env: dict[str, str], *args: str) -> subprocess.CompletedProcess:
 def test_tiny_chain_with_real_yade(tmp_path: Path) -> None:
     env = {k: v for k, v in os.environ.items() if k != driver.COMMAND_ENV and not k.startswith("FAKE_REPOSE_")}
     results = tmp_path / "results"
-    common = ["--results", str(results), "--profile", "tiny", "--set", "n_grains=300", "--timeout", "1200"]
+    common = ["--results", str(results), "--profile", "tiny", "--set", "n_grains=200", "--timeout", "1200"]
     stage(env, "pb", *common, "--factors", "E,F,G", "--dummies", "J")
     pb = pd.read_csv(results / "pb" / "responses.csv")
     assert len(pb) == 9 and (pb["status"] == "ok").all()
