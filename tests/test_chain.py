@@ -182,9 +182,10 @@ def test_box_behnken_levels_stay_inside_the_allowed_ranges():
     from analysis.stages.bbd import levels
 
     # Best step 1 of a 3-step path: one step down would put G (mu_r_qq) at -0.02.
-    steepest = {"factors": ["E", "G"], "parameters": ["mu_s_qq", "mu_r_qq"], "best_step": 1,
+    steepest = {"factors": ["E", "G"], "parameters": ["mu_s_qq", "mu_r_qq"], "best_step": 1, "steps": 3,
                 "increment": {"E": 0.23, "G": 0.07}}
     path = pd.DataFrame({"step": [1, 2, 3], "mu_s_qq": [0.24, 0.47, 0.70], "mu_r_qq": [0.05, 0.12, 0.19]})
     symbols, low, high, d = levels(steepest, path, automatic=True)
     assert low == pytest.approx([0.01, 0.025]) and high == pytest.approx([0.47, 0.075])  # E: one step fits
     assert "narrowed G to +-0.025" in d["reason"] and "E to" not in d["reason"] and d["automatic"]
+    assert "beyond the end of the path" in d["reason"]

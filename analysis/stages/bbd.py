@@ -69,7 +69,8 @@ def levels(steepest: dict, path: pd.DataFrame, automatic: bool) -> tuple[list[st
     low, high = centre - half, centre + half
     value = ", ".join(f"{s} {lo:.4g}-{hi:.4g}" for s, lo, hi in zip(symbols, low, high))
     reason = (f"centre = step {k} of the path ({', '.join(f'{s}={c:.4g}' for s, c in zip(symbols, centre))}); "
-              f"low and high = the neighbouring steps {k - 1} and {k + 1} (one step either side)")
+              f"low and high = the neighbouring steps {k - 1} and {k + 1} (one step either side"
+              + (", beyond the end of the path" if k in (1, steepest["steps"]) else "") + ")")
     if narrowed:
         reason += "; narrowed " + "; ".join(narrowed)
     return symbols, low, high, decision(value, reason, "--best-step K (stage steepest)", automatic)

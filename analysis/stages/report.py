@@ -325,16 +325,18 @@ def differences(study: dict, factors: pd.DataFrame) -> list[str]:
                        f"{', '.join(sorted(ours_t - paper_t)) or 'none'}.")
     cal = calibrated_table(study, factors)
     if cal is not None:
-        parts, below = [], []
+        parts, below, above = [], [], []
         for _, row in cal[cal["how"] == "calibrated"].iterrows():
             paper = row["paper"]
             txt = f"{row['factor']} ({row['parameter']}) {row['this study']:.3g} vs the paper's {paper:g}"
             if row["measured"] is not None:
                 txt += f" and the measured {row['measured']:g}"
-                if row["this study"] < row["measured"]:
-                    below.append(row["factor"])
+                (below if row["this study"] < row["measured"] else above).append(row["factor"])
             parts.append(txt)
         out.append("Calibrated values: " + "; ".join(parts) + ".")
+        if above:
+            out.append(f"Unlike the paper's calibrated friction coefficients, the calibrated {', '.join(above)} "
+                       "lie above the measured coefficients.")
         if below:
             out.append(f"As in the paper, the calibrated {', '.join(below)} lie below the measured coefficients: "
                        "calibrated values are effective parameters of this model (six-sphere grains, YADE's "
@@ -361,11 +363,14 @@ def build_report(results: Path) -> str:
     study = load_study(results)
     steepest = study["steepest"]["analysis"]
     target = steepest["target"] if steepest else measured_angle()
+    measured = measured_angle()
+    where = ("the measured repose angle, `doe_tables/measured.csv`" if target == measured else
+             f"given with --target; the measured repose angle is {measured:g}°")
     lines = ["# Calibration of quinoa DEM parameters on the repose angle: study report", "",
              f"Written by `python -m analysis stage report` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} "
-             f"from the files under `{results.name}/`; regenerate it instead of editing it. Target: the measured "
-             f"repose angle {target:g}° (`doe_tables/measured.csv`). Angles are the paper's Eq. (1), "
-             "θ = arctan(2l/D), unless a column says \"profile\" (a line fitted to the heap's flanks).", "",
+             f"from the files under `{results.name}/`; regenerate it instead of editing it. Target: {target:g}° "
+             f"({where}). Angles are the paper's Eq. (1), θ = arctan(2l/D), unless a column says \"profile\" "
+             "(a line fitted to the heap's flanks).", "",
              "## Where this study differs from the paper", "",
              *[f"- {t}" for t in differences(study, factors)], "",
              "## Decisions", "", *decisions_section(study), "",
