@@ -1,0 +1,242 @@
+"""Sequential calibration (``analysis.calibrate``) on the analytic fakes: accuracy in ≤ 12 runs,
+resume, the consistent set, the design-table layout, the driver adapter and bad input.
+
+The fakes and their noise are in ``analysis/fakes.py``; every run's noise is drawn from
+its seed, so each number below is reproducible. Reference fractions come from
+``benchmarks/bench_calibrate.py`` (results/calibration_benchmark/fake_benchmark.md).
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import optimize
+
+from analysis import calibrate, driver, fakes
+from analysis.__main__ import main
+from analysis.tables import read_factors
+
+FACTORS = read_factors()
+TARGET = 28.14
+
+
+def settings(**kw) -> calibrate.Settings:
+    return calibrate.make_settings(FACTORS, kw.pop("target", TARGET), backend="fake", **kw)
+
+
+def run(tmp: Path, s: calibrate.Settings, simulator=None) -> dict:
+    return calibrate.run_calibration(s, simulator or calibrate.fake_simulator(s.fake), tmp, FACTORS)
+
+
+def true_angle(point: dict[str, float], fake: str = "paper") -> float:
+    params = {row["name"]: [point.get(sym, row["centre"])] for sym, row in FACTORS.iterrows()}
+    return float(fakes.FAKES[fake].true_angle(pd.DataFrame(params))[0])
+
+
+def run_cli(capsys, *args: str) -> tuple[int, str, str]:
+    try:
+        code = main(["calibrate", *args])
+    except SystemExit as exc:
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize("noise_sd, n_seeds, min_reached, min_true", [
+    # The `paper` fake (Eq. 5) with its noise sd 0.5 deg: the mean of 3 verification runs
+    # has sd 0.29 deg = 1.03 %, so even a perfect point passes the 1 % rule in only 67 %
+    # of seeds. Measured: 12 of 20 seeds reached by the rule, 14 of 20 with the fake's
+    # noise-free angle at the chosen point within 1 %.
+    (0.5, 20, 0.5, 0.6),
+    # The same with the seed-to-seed sd of the paper's own three verification runs
+    # (28.55, 28.05, 28.37 deg: sd 0.25 deg), given to the calibration as --noise-sd;
+    # a perfect point passes in 95 % of seeds. Measured: 13 of 16 reached by the rule,
+    # 14 of 16 within 1 % in truth.
+    (0.25, 16, 0.7, 0.75),
+])
+def test_reaches_target_within_budget_on_most_seeds(tmp_path, noise_sd, n_seeds, min_reached, min_true):
+    fake = fakes.FAKES["paper"]
+    reached, true_ok = [], []
+    for seed in range(n_seeds):
+        r = run(tmp_path / str(seed), settings(seed=seed, noise_sd=noise_sd),
+                lambda rows: fakes.simulate(fake, rows, noise_sd))
+        assert r["n_simulations"] <= 12
+        assert r["n_verify"] == 3 and len(r["verification"]["angles_deg"]) == 3
+        point = {s: r["chosen"][s] for s in r["factors"]}
+        reached.append(r["reached"])
+        true_ok.append(abs(true_angle(point) - TARGET) / TARGET <= 0.01)
+        assert r["reached"] == (r["verification"]["relative_error_of_mean_pct"] <= 1.0)
+    summary = f"reached {sum(reached)}/{n_seeds}, true angle within 1 % {sum(true_ok)}/{n_seeds}"
+    assert np.mean(reached) >= min_reached, summary
+    assert np.mean(true_ok) >= min_true, summary
+
+
+def test_resume_after_interruption_repeats_no_run(tmp_path):
+    calls: list[str] = []
+    fake = calibrate.fake_simulator("paper")
+
+    class Killed(Exception):
+        pass
+
+    def counting(rows: pd.DataFrame) -> pd.DataFrame:
+        calls.extend(rows["run_id"])
+        return fake(rows)
+
+    def killed_at_third_batch(rows: pd.DataFrame) -> pd.DataFrame:
+        if len(set(calls)) >= 7:  # initial design (6) and one sequential run done
+            raise Killed
+        return counting(rows)
+
+    s = settings(seed=4)
+    with pytest.raises(Killed):
+        run(tmp_path / "cal", s, killed_at_third_batch)
+    assert (tmp_path / "cal" / "batch_03.csv").is_file()  # written before it was (to be) run
+    assert len(pd.read_csv(tmp_path / "cal" / "responses.csv")) == 7
+    resumed = run(tmp_path / "cal", s, counting)
+    assert sorted(calls) == sorted(set(calls)) and len(calls) == resumed["n_simulations"] == 12
+    straight = run(tmp_path / "straight", s)
+    assert resumed["chosen"] == straight["chosen"]
+    assert resumed["verification"]["angles_deg"] == straight["verification"]["angles_deg"]
+    # a finished calibration rerun only reports
+    calls.clear()
+    again = run(tmp_path / "cal", s, counting)
+    assert calls == [] and again["chosen"] == straight["chosen"]
+
+
+def _true_surface(n: int) -> np.ndarray:
+    """Points of the `paper` fake's surface theta = 28.14 inside the BBD region, coded: solved for F on an E, G grid."""
+    (elo, ehi), (flo, fhi), (glo, ghi) = (calibrate.PAPER_BBD_REGION[s] for s in "EFG")
+    pts = []
+    for e in np.linspace(elo, ehi, n):
+        for g in np.linspace(glo, ghi, n):
+            h = lambda f: true_angle({"E": e, "F": f, "G": g}) - TARGET  # noqa: E731
+            if h(flo) < 0 < h(fhi):
+                f = optimize.brentq(h, flo, fhi)
+                pts.append([(e - 0.30) / 0.10, (f - 0.38) / 0.07, (g - 0.07) / 0.03])
+    return np.array(pts)
+
+
+def test_consistent_set_contains_the_true_solution_surface(tmp_path):
+    surface = _true_surface(15)
+    assert len(surface) > 30
+    for seed in range(5):
+        s = settings(seed=seed)
+        r = run(tmp_path / str(seed), s)
+        runs = pd.read_csv(tmp_path / str(seed) / "responses.csv")
+        gp = calibrate.fit_surrogate(s, runs, FACTORS)
+        mask, *_ = calibrate.consistent_mask(gp, surface, TARGET, s.target_sd, s.level)
+        assert mask.mean() >= 0.9, (seed, mask.mean())
+        # the reported extent holds the true surface's consistent points, and the sample is consistent
+        sample = pd.read_csv(tmp_path / str(seed) / "consistent_set.csv")
+        assert len(sample) == len(r["consistent_set"]["sample"]) > 0
+        assert (sample["implausibility"] <= 1.96).all()
+        for j, sym in enumerate("EFG"):
+            lo, hi = r["consistent_set"]["extent"][sym]
+            actual = s.centre[j] + s.half_range[j] * surface[mask, j]
+            tol = 0.1 * s.half_range[j]  # the extent is read off 4096 quasi-random points: 16 per axis
+            assert lo - tol <= actual.min() and actual.max() <= hi + tol
+    # far from the surface nothing is consistent: the region's corners give 21.99 and 35.74 deg
+    corners = np.array([[-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]])
+    mask, *_ = calibrate.consistent_mask(gp, corners, TARGET, s.target_sd, s.level)
+    assert not mask.any()
+
+
+def test_design_tables_follow_the_designs_layout(tmp_path):
+    r = run(tmp_path / "cal", settings(seed=1, fixed={"H": 0.15}))
+    runs = pd.read_csv(tmp_path / "cal" / "responses.csv")
+    batch1 = pd.read_csv(tmp_path / "cal" / "batch_01.csv")
+    names = list(FACTORS["name"])
+    assert list(batch1.columns) == (["run_id", *FACTORS.index, *names, "batch", "phase", "predicted_deg",
+                                     "predicted_sd_deg", "replicate", "seed"])
+    assert runs["run_id"].tolist() == [f"cal_{i:02d}" for i in range(1, 13)]
+    assert runs["seed"].is_unique
+    # calibrated factors coded on the region, the others on Table 2; H fixed by the user
+    assert np.allclose(runs["E"], (runs["mu_s_qq"] - 0.30) / 0.10)
+    assert (runs["mu_r_qp"] == 0.15).all() and np.allclose(runs["H"], (0.15 - 0.11) / 0.08)
+    assert (runs["mu_s_qp"].between(0.31, 0.45)).all() and (runs["A"] == 0).all()
+    ver = runs[runs["phase"] == "verify"]
+    assert ver["replicate"].tolist() == [1, 2, 3] and ver["mu_s_qq"].nunique() == 1
+    assert r["chosen"]["params"]["mu_r_qp"] == 0.15
+    assert [h["phase"] for h in r["history"]] == ["initial", "sequential", "sequential", "sequential", "verify"]
+
+
+def test_cli_json_contract(tmp_path, capsys):
+    code, out, err = run_cli(capsys, "--target", "28.14", "--out", str(tmp_path / "c"), "--backend", "fake",
+                             "--seed", "2", "--json")
+    assert code == 0, err
+    r = json.loads(out)
+    for key in ("chosen", "predicted_deg", "interval_mean_deg", "interval_new_run_deg", "n_simulations",
+                "verification", "reached", "rule", "consistent_set", "history", "settings"):
+        assert key in r, key
+    assert {"E", "F", "G", "params"} <= set(r["chosen"])
+    assert {"relative_error_of_mean_pct", "mean_relative_error_pct", "angles_deg"} <= set(r["verification"])
+    assert set(r["consistent_set"]["extent"]) == {"E", "F", "G"}
+    lo, hi = r["interval_mean_deg"]
+    assert lo < r["predicted_deg"] < hi
+    code, out, err = run_cli(capsys, "--target", "28.14", "--out", str(tmp_path / "c"), "--backend", "fake",
+                             "--seed", "2")
+    assert code == 0 and "reached:" in out and "consistent set" in out
+
+
+def test_driver_backend_runs_through_the_study_driver_and_resumes(tmp_path, monkeypatch):
+    # The real driver (`python -m analysis run`) with its test stand-in for YADE,
+    # tests/fake_repose.py (angle = 30 + 5 x_E + 4 x_G - 2.5 x_D + x_E x_G, coded on
+    # Table 2, noise sd 0.2 deg): 28.14 deg lies inside Table 2's region, not the BBD one.
+    # E and G only, 4 initial + 1 sequential + 2 verification runs, to keep it short.
+    events = tmp_path / "events.log"
+    monkeypatch.setenv(driver.COMMAND_ENV, f"{sys.executable} {Path(__file__).parent / 'fake_repose.py'}")
+    monkeypatch.setenv("FAKE_REPOSE_LOG", str(events))
+    s = calibrate.make_settings(FACTORS, TARGET, ["E", "G"], region="table2", budget=7, n_verify=2, noise_sd=0.2,
+                                seed=3, backend="driver", profile="tiny")
+    out = tmp_path / "cal"
+    real = calibrate.make_simulator(s, out)
+
+    def killed_after_driver(rows: pd.DataFrame) -> pd.DataFrame:
+        got = real(rows)
+        if "cal_05" in set(rows["run_id"]):
+            raise KeyboardInterrupt  # the driver finished cal_05, the calibration died before recording it
+        return got
+
+    with pytest.raises(KeyboardInterrupt):
+        calibrate.run_calibration(s, killed_after_driver, out, FACTORS)
+    r = calibrate.run_calibration(s, real, out, FACTORS)
+    started = [line.split()[0] for line in events.read_text().splitlines() if line.split()[1] == "start"]
+    assert sorted(started) == [f"cal_{i:02d}" for i in range(1, 8)]  # each run once, cal_05 not rerun
+    assert r["n_simulations"] == 7 and r["reached"], r["verification"]
+    echoed = json.loads((out / "runs" / "cal_07" / "result.json").read_text())["params"]
+    assert echoed["mu_s_qq"] == r["chosen"]["params"]["mu_s_qq"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--target", "60"], "out of reach of the region"),
+    (["--target", "12"], "out of reach of the region"),
+    (["--target", "95"], "not a repose angle"),
+    (["--target", "28.14", "--factors", "E,X"], "X not in the factors table"),
+    (["--target", "28.14", "--budget", "8"], "--budget: 8 is too small"),
+    (["--target", "28.14", "--initial", "3"], "--initial: 3 runs cannot fit"),
+    (["--target", "28.14", "--verify-runs", "1"], "at least 2 repeats"),
+    (["--target", "28.14", "--region", "E=0.4:0.2"], "low 0.4 must be below high 0.2"),
+    (["--target", "28.14", "--region", "A=0.2:0.3"], "A is not calibrated"),
+    (["--target", "28.14", "--region", "E=0.2"], "not SYMBOL=LOW:HIGH"),
+    (["--target", "28.14", "--fixed", "E=0.3"], "E is calibrated"),
+    (["--target", "28.14", "--profile", "fast"], "only the driver backend"),
+])
+def test_bad_input_is_one_clear_line(tmp_path, capsys, args, message):
+    code, out, err = run_cli(capsys, *args, "--out", str(tmp_path / "c"), "--backend", "fake")
+    assert code == 2
+    assert err.startswith("error: ") and message in err and err.count("\n") == 1, err
+
+
+def test_resume_with_other_settings_or_foreign_folder_is_refused(tmp_path, capsys):
+    out = tmp_path / "c"
+    assert run_cli(capsys, "--target", "28.14", "--out", str(out), "--backend", "fake", "--budget", "10")[0] == 0
+    code, _, err = run_cli(capsys, "--target", "28.14", "--out", str(out), "--backend", "fake")
+    assert code == 2 and "other settings (budget: 10 -> 12)" in err
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("x")
+    code, _, err = run_cli(capsys, "--target", "28.14", "--out", str(tmp_path / "other"), "--backend", "fake")
+    assert code == 2 and "not a calibration folder" in err
