@@ -132,14 +132,7 @@ def load_inputs(path: Path | None, profile: str | None, seed: int | None) -> dic
     if path is None:
         raw: dict = dict(MEASURED_INPUTS)
     else:
-        try:
-            raw = json.loads(Path(path).read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise P.ParamError(f"parameter file {path} does not exist")
-        except json.JSONDecodeError as exc:
-            raise P.ParamError(f"parameter file {path} is not valid JSON: {exc}")
-        if not isinstance(raw, dict):
-            raise P.ParamError("parameter file must hold a JSON object of key: value")
+        raw = P.read_file(path)
     if profile is not None:
         raw["profile"] = profile
     if seed is not None:

@@ -9,8 +9,10 @@ other key is optional and falls back on the named profile (``profile``, default
 """
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 
@@ -138,6 +140,19 @@ DEFAULT_PROFILE = "paper"
 
 class ParamError(ValueError):
     """A parameter file that cannot be run; the message names the key and allowed range."""
+
+
+def read_file(path: str | Path) -> dict[str, Any]:
+    """The JSON object of a parameter file, unvalidated; ``ParamError`` if unreadable."""
+    try:
+        raw = json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ParamError(f"parameter file {path} does not exist")
+    except json.JSONDecodeError as exc:
+        raise ParamError(f"parameter file {path} is not valid JSON: {exc}")
+    if not isinstance(raw, dict):
+        raise ParamError("parameter file must hold a JSON object of key: value")
+    return raw
 
 
 def resolve(raw: Any) -> dict[str, Any]:

@@ -38,13 +38,7 @@ TRACE_COLUMNS = ("t_s", "step", "wall_s", "generated", "alive", "in_funnel", "re
 
 def load_params(path: Path) -> dict:
     """Read and validate a parameter file; raise ``P.ParamError`` with the key at fault."""
-    try:
-        raw = json.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise P.ParamError(f"parameter file {path} does not exist")
-    except json.JSONDecodeError as exc:
-        raise P.ParamError(f"parameter file {path} is not valid JSON: {exc}")
-    return P.resolve(raw)
+    return P.resolve(P.read_file(path))
 
 
 def params_echo(p: dict) -> dict:
