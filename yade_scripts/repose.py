@@ -27,7 +27,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import params as P  # noqa: E402  (pure Python: validation before yade loads)
-from runfiles import atomic_write_json, atomic_write_text  # noqa: E402
+from runfiles import atomic_write_json, atomic_write_text, exit_now  # noqa: E402
 
 CHECKPOINT = "checkpoint.yade.gz"
 # trace.csv: progress every 4 checks (0.02 s simulated): time [s], step, wall time [s],
@@ -361,4 +361,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_now(main())

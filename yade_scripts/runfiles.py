@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -60,3 +61,16 @@ def write_vtk_spheres(path: Path, centres: np.ndarray, radii: np.ndarray, grain:
     out += ["SCALARS grain int 1", "LOOKUP_TABLE default"]
     out += [str(int(g)) for g in grain]
     atomic_write_text(path, "\n".join(out) + "\n")
+
+
+def exit_now(code: int) -> None:
+    """Flush and leave without interpreter teardown.
+
+    YADE 2023.02a in module form can abort while Python tears its objects down
+    (seen once in ~300 runs: ``terminate ... boost::bad_weak_ptr``, exit 134),
+    which would turn a finished run into a crash; every file is written and
+    fsync'ed before this point.
+    """
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
