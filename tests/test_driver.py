@@ -98,8 +98,9 @@ def test_every_row_runs_once_single_threaded_and_responses_join_the_design(fake,
 def test_resume_after_sigkill_repeats_no_finished_run_and_loses_none(fake, tmp_path):
     d = design(tmp_path, 8)
     out = tmp_path / "pb"
+    # 3 s per run: a wide window, so the kill lands mid-run even on a loaded machine.
     proc = subprocess.Popen([sys.executable, "-m", "analysis", "run", str(d), "--out", str(out), "--workers", "2",
-                             "--profile", "tiny"], env={**os.environ, "FAKE_REPOSE_SLEEP": "0.6"},
+                             "--profile", "tiny"], env={**os.environ, "FAKE_REPOSE_SLEEP": "3"},
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 60
 
