@@ -8,7 +8,7 @@ set -euo pipefail
     --set mu_s_qq=0.26 --set mu_s_qp=0.38 --set mu_r_qq=0.08 \
     --out results/yade_test/reduced_heap --json > results/yade_test/reduced_heap.bench.json
 # 2. The `paper` profile (7,000 grains, 50 mm chassis, E = 390 MPa, 0.20 T_R) for its first
-#    0.4 s of simulated time: generation, the stream through the outlet, the first heap.
-.venv/bin/python benchmarks/bench_repose.py --profile paper --span 0.4 \
+#    1.0 s of simulated time: generation, the stream through the outlet, the first heap.
+.venv/bin/python benchmarks/bench_repose.py --profile paper --span 1.0 \
     --set mu_s_qq=0.26 --set mu_s_qp=0.38 --set mu_r_qq=0.08 \
     --out results/yade_test/paper_shortened --json > results/yade_test/paper_shortened.bench.json
