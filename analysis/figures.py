@@ -39,7 +39,8 @@ from analysis.paths import FACTORS_CSV  # noqa: E402
 from analysis.tables import numeric_column, parse_list, print_json, read_table  # noqa: E402
 
 
-def _save(fig: plt.Figure, path: Path) -> Path:
+def save_figure(fig: plt.Figure, path: Path) -> Path:
+    """Write ``fig`` as PNG to ``path`` (folders made), close it, return ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)
@@ -75,7 +76,7 @@ def pareto(result: dict, out: Path) -> Path:
     ax.set_xlabel("|standardised effect| (" + ("effect / s.e., dummy error" if use_t else "effect / Lenth PSE") + ")")
     ax.set_title(f"Pareto of effects on {result['response']} (red: positive, blue: negative)")
     ax.legend(loc="lower right")
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def steepest_plot(step: np.ndarray, y: np.ndarray, measured: float, response: str, out: Path) -> Path:
@@ -112,7 +113,7 @@ def steepest_plot(step: np.ndarray, y: np.ndarray, measured: float, response: st
     ax2.annotate("min", (step[best], rel[best]), textcoords="offset points", xytext=(0, 8), ha="center")
     fig.legend(loc="upper left", bbox_to_anchor=(0.12, 0.88))
     ax.set_title("Steepest ascent")
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def _grid_predict(fit: rsm_mod.ModelFit, i: int, j: int, base: np.ndarray, n: int = 41):
@@ -143,7 +144,7 @@ def surface(fit: rsm_mod.ModelFit, i: int, j: int, response: str, out: Path) -> 
     others = [k for k in range(len(s)) if k not in (i, j)]
     at = ", ".join(f"{s[k]}={fit.coding.centre[k]:.4g}" for k in others)
     fig.suptitle(f"{s[i]}{s[j]} interaction" + (f" ({at})" if at else ""))
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def pred_vs_actual(fit: rsm_mod.ModelFit, response: str, out: Path) -> Path:
@@ -156,7 +157,7 @@ def pred_vs_actual(fit: rsm_mod.ModelFit, response: str, out: Path) -> Path:
         ax.annotate(rid, (a, p), fontsize=7, textcoords="offset points", xytext=(3, 3))
     ax.set_xlabel(f"actual {response}"); ax.set_ylabel(f"predicted {response}")
     ax.set_title("Predicted vs actual")
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def residual_plots(fit: rsm_mod.ModelFit, out: Path) -> Path:
@@ -183,7 +184,7 @@ def residual_plots(fit: rsm_mod.ModelFit, out: Path) -> Path:
     for a in (ax[1, 0], ax[1, 1]):
         a.set_xticks(runs, fit.run_ids, rotation=90, fontsize=7)
     fig.tight_layout()
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def target_trace(fit: rsm_mod.ModelFit, optimum: dict, out: Path) -> Path:
@@ -210,7 +211,7 @@ def target_trace(fit: rsm_mod.ModelFit, optimum: dict, out: Path) -> Path:
     fig.suptitle(f"Trace of the surface predicted = {target:g} (chosen: {', '.join(f'{x}={optimum[x]:.3g}' for x in s)}"
                  f"; coded distance {np.linalg.norm(chosen):.2f} from centre)")
     fig.tight_layout()
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def heap_plot(run_dir: Path, target: float, out: Path) -> Path:
@@ -258,7 +259,7 @@ def heap_plot(run_dir: Path, target: float, out: Path) -> Path:
     fig.colorbar(sc, ax=above, label="grain top [mm]")
     fig.suptitle(f"{run_dir.name}: {int(on.sum())} grains on the chassis, profile fit "
                  f"{res.get('angle_profile_deg') or float('nan'):.2f}°")
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

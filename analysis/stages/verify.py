@@ -63,9 +63,7 @@ def predicted_vs_simulated(angles: np.ndarray, run_ids: list[str], predicted: fl
     ax.set_ylabel(f"{RESPONSE} [deg]")
     ax.set_title("Verification: simulated vs predicted")
     ax.legend(fontsize=7)
-    fig.savefig(out, dpi=120, bbox_inches="tight")
-    plt.close(fig)
-    return out
+    return figures.save_figure(fig, out)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
