@@ -75,6 +75,12 @@ SETTINGS: dict[str, Spec] = {
     "funnel_half_angle_deg": Spec("deg", 0.0, 90.0, lo_open=True, hi_open=True,
                                   doc="angle of the funnel wall to its axis"),
     "generation_rate": Spec("1/s", 0.0, INF, lo_open=True, doc="grains generated per second"),
+    "full_heap_ratio": Spec("1", 0.0, 1.0,
+                            doc="stop feeding once the grains on the chassis grew by less than this "
+                                "fraction of the grains that left the funnel over full_heap_window_s "
+                                "(the heap is full: the rest would fall off); 0 feeds all n_grains"),
+    "full_heap_window_s": Spec("s", 0.0, INF, lo_open=True,
+                               doc="window over which the heap's growth is judged"),
     "rolling_stiffness_factor": Spec("1", 0.0, INF, lo_open=True,
                                      doc="k_r = factor * k_n * (mu_r R*)^2 (Ai et al. 2011)"),
     "ke_threshold": Spec("1", 0.0, INF, lo_open=True,
@@ -111,7 +117,12 @@ _PAPER: dict[str, Any] = {
     "outlet_height": 50e-3,
     "funnel_top_diameter": 40e-3,      # not in the paper: see README "Geometry"
     "funnel_half_angle_deg": 30.0,     # not in the paper: see README "Geometry"
-    "generation_rate": 2000.0,         # below the Beverloo discharge of the outlet (~3400 grains/s)
+    # The lab pours the sample into the funnel: the heap is fed at the outlet's dense
+    # discharge (Beverloo, ~2,900 grains/s).  3,000/s passes the funnel as a dilute
+    # stream (about 290 grains in it; 5,000/s also stayed dilute): see README "Speed".
+    "generation_rate": 3000.0,
+    "full_heap_ratio": 0.05,           # n_grains is a cap: a full heap on 50 mm needs fewer
+    "full_heap_window_s": 0.2,
     "rolling_stiffness_factor": 2.25,
     "ke_threshold": 1e-4,
     "rest_window_s": 0.05,
@@ -134,7 +145,16 @@ _TINY: dict[str, Any] = _PAPER | {
     "checkpoint_interval_s": 0.1,
 }
 
-PROFILES: dict[str, dict[str, Any]] = {"paper": _PAPER, "tiny": _TINY}
+# `fast`: the paper's geometry, grains and contact inputs with the savings that leave the
+# angle where it is (benchmarks/fidelity.py measures each; README "Speed"): soft grains
+# (E = 5 / 30 MPa, the paper's quinoa:PLA ratio kept near 6) and a longer time step.
+_FAST: dict[str, Any] = _PAPER | {
+    "young_quinoa": 5e6,
+    "young_pla": 30e6,
+    "timestep_fraction": 0.35,
+}
+
+PROFILES: dict[str, dict[str, Any]] = {"paper": _PAPER, "fast": _FAST, "tiny": _TINY}
 DEFAULT_PROFILE = "paper"
 
 

@@ -78,7 +78,10 @@ class Repose:
         rt, ro = p["funnel_top_diameter"] / 2.0, p["outlet_diameter"] / 2.0
         self.z_top = self.z_outlet + (rt - ro) / math.tan(math.radians(p["funnel_half_angle_deg"]))
         self.r_top, self.r_out = rt, ro
+        # feed_cap: grains fed once the heap was judged full (None while it grows);
+        # growth: (t, left the funnel, on the chassis) over the last full_heap_window_s.
         self.state = {"generated": 0, "removed": 0, "rest_since": None,
+                      "feed_cap": None, "heap_full_at_s": None, "growth": [],
                       "stop_reason": None, "wall_time_s": 0.0, "segments": 0,
                       "checks": 0, "trace": [], "rng": None, "grains": []}
 
@@ -123,7 +126,7 @@ class Repose:
     def generate(self) -> None:
         """Add the grains due by now (rate x time) above the funnel, without overlaps."""
         np, O, p = self.np, self.O, self.p
-        due = min(p["n_grains"], int(p["generation_rate"] * O.time) + 1)
+        due = min(self.feed_cap(), int(p["generation_rate"] * O.time) + 1)
         todo = due - self.state["generated"]
         if todo <= 0:
             return
@@ -147,6 +150,36 @@ class Repose:
             cid = self.model.add_grain(tuple(cand), tuple(quats[k]))
             self.state["grains"].append(cid)
             self.state["generated"] += 1
+
+    def feed_cap(self) -> int:
+        """Grains to feed in all: ``n_grains``, or fewer once the heap is full."""
+        cap = self.state.get("feed_cap")
+        return self.p["n_grains"] if cap is None else cap
+
+    def judge_heap_full(self, left_funnel: int, on_chassis: int) -> None:
+        """Stop feeding when the heap no longer grows: what arrives falls off the rim.
+
+        Over the last ``full_heap_window_s`` the grains on the chassis (in flight
+        below the outlet included) must have grown by less than ``full_heap_ratio``
+        of the grains that left the funnel, with the stream flowing at a quarter
+        of the generation rate at least so that a pause is not mistaken for it.
+        """
+        O, p, st = self.O, self.p, self.state
+        if p["full_heap_ratio"] <= 0.0 or st.get("feed_cap") is not None:
+            return
+        growth = st.setdefault("growth", [])
+        growth.append((O.time, left_funnel, on_chassis))
+        window = p["full_heap_window_s"]
+        while len(growth) > 2 and growth[1][0] <= O.time - window:
+            growth.pop(0)
+        t0, left0, on0 = growth[0]
+        if O.time - t0 < window or st["generated"] >= p["n_grains"]:
+            return
+        arrived = left_funnel - left0
+        if arrived >= 0.25 * p["generation_rate"] * window and on_chassis - on0 < p["full_heap_ratio"] * arrived:
+            st["feed_cap"], st["heap_full_at_s"] = st["generated"], O.time
+            self.log(f"heap full at t = {O.time:.3f} s: {on_chassis - on0} of {arrived} grains stayed "
+                     f"over {window} s; feeding stops at {st['generated']} grains")
 
     def fix_contacts(self) -> None:
         """Quinoa-PLA rolling caps (one ``eta`` per functor in YADE)."""
@@ -175,7 +208,8 @@ class Repose:
             return self.stop("blow_up_nonfinite_energy")
         scale = max(len(alive), 1) * self.model.grain_mass * self.Q.GRAVITY * p["grain_length"]
         ke_norm = ke / scale
-        done_feeding = self.state["generated"] >= p["n_grains"] and in_funnel == 0
+        self.judge_heap_full(self.state["generated"] - in_funnel, len(alive) - in_funnel)
+        done_feeding = self.state["generated"] >= self.feed_cap() and in_funnel == 0
         if done_feeding and ke_norm < p["ke_threshold"]:
             if self.state["rest_since"] is None:
                 self.state["rest_since"] = O.time
@@ -276,6 +310,7 @@ class Repose:
             "angle_profile_deg": ang["angle_profile_deg"],
             "heap_height_mm": ang["heap_height_mm"],
             "grains_generated": self.state["generated"],
+            "heap_full_at_s": self.state.get("heap_full_at_s"),
             "grains_on_chassis": int(on.sum()),
             "grains_removed": self.state["removed"],
             "simulated_time_s": self.O.time,

@@ -1,0 +1,210 @@
+"""Fidelity of the `fast` profile: every saving against the setting it replaces, on real runs.
+
+Usage::
+
+    .venv/bin/python benchmarks/fidelity.py [--study NAME ...] [--workers N] [--out DIR]
+
+Each study changes one setting of the `fast` profile back towards the paper's and
+runs the same parameter points with the same seeds (paired: a difference between
+groups is not seed noise of one of them):
+
+* ``modulus``: Young's modulus 390 (the paper's) / 100 / 20 / 5 MPa for quinoa, PLA
+  at 6.03 times it as in Table 1, at the paper's 0.20 T_R, on a *reduced heap* (20 mm
+  chassis, the paper's funnel and 50 mm drop: the impact that stresses the stiffness
+  is kept, the heap holds ~200 grains instead of ~3,000) -- full-size heaps at 390 MPa
+  cost hours each.
+* ``timestep``: 0.20 against the fast profile's fraction of the Rayleigh time step, at
+  the fast modulus, reduced heap.
+* ``paper_point``: the `fast` profile at the paper's calibrated point, four seeds: the
+  spread that the complete `paper`-profile run (``results/paper_full``) must fall within.
+* ``full_heap``: feeding stopped when the heap is full against 6,000 grains fed, full size.
+* ``feed_rate``: 2,000 against 3,000 grains/s, full size.
+
+Points: E, F, G (static friction quinoa-quinoa and quinoa-PLA, rolling friction
+quinoa-quinoa) all at their low, middle or high Table-2 level, the others at middle:
+the low, middle and high angles of the design; ``paper``: the paper's optimum.
+
+The runs go through the study driver (``analysis.driver``): ``DIR/<study>/<group>/``
+are driver folders, so a killed run resumes and a finished one is never repeated.
+Writes ``DIR/fidelity_runs.csv`` (one row per run) and ``DIR/fidelity.csv`` /
+``DIR/fidelity.md``: per study, point and group the mean and standard deviation of
+the angle over seeds, and the paired difference to the study's reference group with
+its 95 % confidence interval (t distribution over the seed pairs).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from analysis import designs, driver  # noqa: E402
+from analysis.paths import FACTORS_CSV, RESULTS  # noqa: E402
+from analysis.tables import read_factors  # noqa: E402
+
+REDUCED = {"chassis_diameter": 0.02, "n_grains": 1000}
+# E, F, G [1] of each point; the paper's calibrated point is that of results/paper_full.
+POINTS = {"low": (0.24, 0.32, 0.05), "middle": (0.47, 0.49, 0.12), "high": (0.70, 0.66, 0.19),
+          "paper": (0.26, 0.38, 0.08)}
+PLA_PER_QUINOA = 2350.0 / 390.0  # Table 1
+
+
+@dataclass(frozen=True)
+class Study:
+    """Groups of runs that differ in one setting; ``reference`` is the paper-side group."""
+
+    doc: str
+    groups: dict[str, dict[str, Any]]
+    reference: str
+    points: tuple[str, ...]
+    seeds: int
+    base: dict[str, Any] = field(default_factory=dict)
+
+
+def modulus(e_quinoa: float) -> dict[str, float]:
+    """Both moduli [Pa] for a quinoa modulus, PLA at Table 1's ratio."""
+    return {"young_quinoa": e_quinoa, "young_pla": round(e_quinoa * PLA_PER_QUINOA, -3)}
+
+
+STUDIES: dict[str, Study] = {
+    "modulus": Study("Young's modulus (reduced heap, 0.20 T_R)",
+                     {f"E{int(e / 1e6)}MPa": modulus(e) for e in (5e6, 20e6, 100e6, 390e6)},
+                     "E390MPa", ("low", "middle", "high"), 2,
+                     base=REDUCED | {"timestep_fraction": 0.20}),
+    "timestep": Study("time step (reduced heap, fast modulus)",
+                      {"dt0.20": {"timestep_fraction": 0.20}, "dt_fast": {}},
+                      "dt0.20", ("low", "middle", "high"), 3, base=REDUCED),
+    "paper_point": Study("seed-to-seed spread at the paper's calibrated point (full size), beside "
+                         "the full `paper`-profile run of results/paper_full",
+                         {"fast": {}}, "fast", ("paper",), 4),
+    "full_heap": Study("feed stopped when the heap is full (full size)",
+                       {"fed6000": {"full_heap_ratio": 0.0, "n_grains": 6000}, "full_stop": {}},
+                       "fed6000", ("high",), 2),
+    "feed_rate": Study("feed rate (full size)",
+                       {"rate2000": {"generation_rate": 2000.0}, "rate3000": {}},
+                       "rate2000", ("middle",), 2),
+}
+
+
+def point_table(points: tuple[str, ...], seeds: int) -> pd.DataFrame:
+    """Design rows: each point ``seeds`` times, the same seeds at every point and group."""
+    factors = read_factors(FACTORS_CSV)
+    parts = []
+    for name in points:
+        point = dict(zip("EFG", POINTS[name]))
+        t = designs.verification(factors, point, n_repeats=seeds, base_seed=20241212)
+        t["run_id"] = [f"{name}_s{i + 1}" for i in range(seeds)]
+        parts.append(t)
+    return pd.concat(parts, ignore_index=True)
+
+
+def run_study(name: str, out: Path, workers: int | None) -> None:
+    """Run (or resume) every group of one study in ``out/<study>/<group>/``."""
+    study = STUDIES[name]
+    table = point_table(study.points, study.seeds)
+    for group, settings in study.groups.items():
+        folder = out / name / group
+        folder.mkdir(parents=True, exist_ok=True)
+        design = folder / "design.csv"
+        table.to_csv(design, index=False)
+        options = driver.RunOptions(profile="fast", workers=workers,
+                                    overrides={**study.base, **settings})
+        result = driver.run_design(design, folder, options, label=f"{name}/{group}")
+        print(driver.summary(result, f"{name}/{group}"), flush=True)
+
+
+def collect(out: Path) -> pd.DataFrame:
+    """Every group's ``responses.csv`` found under ``out``, tagged with study, group and point."""
+    rows = []
+    for name, study in STUDIES.items():
+        for group in study.groups:
+            f = out / name / group / driver.RESPONSES
+            if f.exists():
+                r = pd.read_csv(f)
+                r.insert(0, "group", group)
+                r.insert(0, "study", name)
+                r.insert(2, "point", [rid.rsplit("_s", 1)[0] for rid in r["run_id"]])
+                rows.append(r)
+    return pd.concat(rows, ignore_index=True) if rows else pd.DataFrame()
+
+
+def compare(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per study, point and group: mean and sd over seeds, paired difference to the reference.
+
+    Columns: ``study``, ``point``, ``group``, ``n``, ``angle_mean_deg``, ``angle_sd_deg``
+    [deg, Eq. 1], ``profile_mean_deg`` [deg, fitted flanks], ``wall_median_s`` [s],
+    ``diff_deg`` (group minus reference, mean of the seed pairs), ``diff_ci95_deg``
+    (half width of its 95 % interval; NaN with fewer than two pairs).
+    """
+    ok = runs[runs["status"] == "ok"].copy()
+    ok["seed_key"] = ok["run_id"]
+    out = []
+    for (study, point), sub in ok.groupby(["study", "point"], sort=False):
+        ref = sub[sub["group"] == STUDIES[study].reference].set_index("seed_key")["angle_height_deg"]
+        for group, g in sub.groupby("group", sort=False):
+            a = g.set_index("seed_key")["angle_height_deg"]
+            pairs = (a - ref).dropna()
+            half = (stats.t.ppf(0.975, len(pairs) - 1) * pairs.std(ddof=1) / np.sqrt(len(pairs))
+                    if len(pairs) >= 2 else float("nan"))
+            out.append({"study": study, "point": point, "group": group, "n": len(g),
+                        "angle_mean_deg": a.mean(), "angle_sd_deg": a.std(ddof=1),
+                        "profile_mean_deg": g["angle_profile_deg"].mean(),
+                        "wall_median_s": g["wall_time_s"].median(),
+                        "diff_deg": pairs.mean() if len(pairs) else float("nan"),
+                        "diff_ci95_deg": half})
+    return pd.DataFrame(out)
+
+
+def markdown(table: pd.DataFrame) -> str:
+    """The comparison as a Markdown table per study."""
+    lines = ["# Fidelity of the `fast` profile", "",
+             "Written by `benchmarks/fidelity.py` from the runs under this folder. Angle: Eq. (1) "
+             "[deg]; difference: the group minus the study's reference, paired by seed, with the "
+             "half width of its 95 % confidence interval.", ""]
+    for study, sub in table.groupby("study", sort=False):
+        lines += [f"## {study}: {STUDIES[study].doc}", "",
+                  "| point | group | n | angle mean | sd | profile angle | diff to "
+                  f"{STUDIES[study].reference} | 95 % CI | wall median [s] |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for _, r in sub.iterrows():
+            lines.append(f"| {r.point} | {r.group} | {r.n} | {r.angle_mean_deg:.2f} | {r.angle_sd_deg:.2f} | "
+                         f"{r.profile_mean_deg:.2f} | {r.diff_deg:+.2f} | ±{r.diff_ci95_deg:.2f} | "
+                         f"{r.wall_median_s:.0f} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    ap.add_argument("--study", action="append", choices=sorted(STUDIES),
+                    help="studies to run (repeatable; default all, in the order above)")
+    ap.add_argument("--workers", type=int, help="runs at a time (default: one per core)")
+    ap.add_argument("--out", type=Path, default=RESULTS / "fidelity", help="folder (default %(default)s)")
+    ap.add_argument("--report-only", action="store_true", help="tabulate the finished runs, run nothing")
+    args = ap.parse_args(argv)
+    if not args.report_only:
+        for name in args.study or list(STUDIES):
+            run_study(name, args.out, args.workers)
+    all_runs = collect(args.out)
+    if all_runs.empty:
+        print(f"no finished runs under {args.out}", file=sys.stderr)
+        return 1
+    args.out.mkdir(parents=True, exist_ok=True)
+    all_runs.to_csv(args.out / "fidelity_runs.csv", index=False)
+    table = compare(all_runs)
+    table.to_csv(args.out / "fidelity.csv", index=False)
+    (args.out / "fidelity.md").write_text(markdown(table), encoding="utf-8")
+    print(markdown(table))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
