@@ -290,10 +290,10 @@ def folder_state(folder: Path, resolved: dict[str, Any]) -> str:
     result = _read_json(folder / "result.json")
     echo = _read_json(folder / "params.json")
     if result is not None:
-        if result.get("params") != resolved:
+        if not params.same_run(result.get("params"), resolved):
             return "stale"
         return "done" if result.get("status") == "ok" else "run"
-    if echo is not None and echo.get("params") != resolved:
+    if echo is not None and not params.same_run(echo.get("params"), resolved):
         return "stale"
     if (folder / CHECKPOINT).exists() and echo is None:
         return "stale"  # a checkpoint without its echo: cannot tell whose it is
@@ -357,7 +357,7 @@ def kill_running() -> None:
 def _classify(code: int, folder: Path, resolved: dict[str, Any]) -> tuple[str, str, dict[str, Any] | None]:
     """(status, failure reason, result) of a run that exited with ``code``."""
     result = _read_json(folder / "result.json")
-    if result is not None and result.get("params") != resolved:
+    if result is not None and not params.same_run(result.get("params"), resolved):
         result = None
     if code == 0:
         if result is None:

@@ -62,3 +62,14 @@ def test_fast_profile_differs_from_paper_only_in_its_measured_savings() -> None:
     assert {k for k in paper if fast[k] != paper[k]} == {"young_quinoa", "young_pla", "timestep_fraction"}
     assert fast["young_pla"] / fast["young_quinoa"] == pytest.approx(paper["young_pla"] / paper["young_quinoa"],
                                                                    rel=0.01)
+
+
+def test_same_run_accepts_an_echo_without_a_later_setting_at_its_legacy_value() -> None:
+    new = P.resolve(dict(MIDDLE, full_heap_ratio=0.0))
+    old = {k: v for k, v in new.items() if k not in ("full_heap_ratio", "full_heap_window_s")}
+    assert P.same_run(new, new) and P.same_run(old, new)
+    assert not P.same_run(old, P.resolve(dict(MIDDLE)))  # the paper profile stops a full heap: not legacy
+    assert not P.same_run(dict(new, mu_s_qq=0.3), new)
+    assert not P.same_run(dict(new, extra=1), new) and not P.same_run(None, new)
+    del old["mu_s_qq"]  # a key without a legacy value may not be missing
+    assert not P.same_run(old, new)

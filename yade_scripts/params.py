@@ -27,6 +27,9 @@ class Spec:
     hi_open: bool = False
     integer: bool = False
     doc: str = ""
+    # A setting added after runs were made: the value that behaves as before it existed,
+    # so a finished run whose echo lacks the key still counts as the same run.
+    legacy: float | None = None
 
     def interval(self) -> str:
         """The allowed range in interval notation, e.g. ``(0, 1]``."""
@@ -78,9 +81,10 @@ SETTINGS: dict[str, Spec] = {
     "full_heap_ratio": Spec("1", 0.0, 1.0,
                             doc="stop feeding once the grains on the chassis grew by less than this "
                                 "fraction of the grains that left the funnel over full_heap_window_s "
-                                "(the heap is full: the rest would fall off); 0 feeds all n_grains"),
+                                "(the heap is full: the rest would fall off); 0 feeds all n_grains",
+                            legacy=0.0),
     "full_heap_window_s": Spec("s", 0.0, INF, lo_open=True,
-                               doc="window over which the heap's growth is judged"),
+                               doc="window over which the heap's growth is judged", legacy=0.2),
     "rolling_stiffness_factor": Spec("1", 0.0, INF, lo_open=True,
                                      doc="k_r = factor * k_n * (mu_r R*)^2 (Ai et al. 2011)"),
     "ke_threshold": Spec("1", 0.0, INF, lo_open=True,
@@ -211,6 +215,23 @@ def resolve(raw: Any) -> dict[str, Any]:
         out[key] = _check(key, value, spec)
     _check_geometry(out)
     return out
+
+
+def same_run(echo: Any, resolved: dict[str, Any]) -> bool:
+    """True when a run folder's echoed parameters describe the run ``resolved`` asks for.
+
+    Equal values on every key; a key the echo lacks counts as equal when ``resolved``
+    holds its ``legacy`` value (the setting was added later and changes nothing there).
+    """
+    if not isinstance(echo, dict) or set(echo) - set(resolved):
+        return False
+    for key, value in resolved.items():
+        if key in echo:
+            if echo[key] != value:
+                return False
+        elif SPECS.get(key) is None or SPECS[key].legacy is None or SPECS[key].legacy != value:
+            return False
+    return True
 
 
 def _check(key: str, value: Any, spec: Spec) -> float | int:

@@ -166,8 +166,12 @@ class Model:
             krot=self.kr_qq, eta=p["mu_r_qq"], ktwist=0.0)
         return [
             ForceResetter(),
+            # targetInterv=-1: every body's box grows by the full verletDist.  YADE's
+            # default (100) shrinks the boxes of slow grains, and in a heap hit by a
+            # stream some grain always outruns its box: the collider then ran at every
+            # step (measured: 10.5 -> 7.0 ms per step for 1,800 grains; README "Speed").
             InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()],
-                                  verletDist=0.25 * self.r_member),
+                                  verletDist=0.1 * self.r_member, targetInterv=-1),
             InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom()], [ip2],
                             [Law2_ScGeom_MindlinPhys_Mindlin(includeMoment=True)]),
             NewtonIntegrator(gravity=(0.0, 0.0, -GRAVITY), damping=0.0, label="newton"),
@@ -252,15 +256,24 @@ def disc_facet(radius: float, z: float, material: int) -> int:
 
 
 def cone_facets(r_bottom: float, z_bottom: float, r_top: float, z_top: float, segments: int,
-                material: int) -> list[int]:
-    """Side of a truncated cone (axis z) as ``2 * segments`` facets, no caps."""
+                material: int, rings: int = 1) -> list[int]:
+    """Side of a truncated cone (axis z) as ``2 * segments * rings`` facets, no caps.
+
+    ``rings`` bands in height keep each facet's bounding box small: a long facet's box
+    holds much of the funnel's inside, and every grain there becomes a candidate
+    contact of it (the collider's cost, not the geometry's: the surface is the same).
+    """
     ids = []
     th = np.linspace(0.0, 2.0 * np.pi, segments + 1)
-    for t0, t1 in zip(th[:-1], th[1:]):
-        b0 = (r_bottom * math.cos(t0), r_bottom * math.sin(t0), z_bottom)
-        b1 = (r_bottom * math.cos(t1), r_bottom * math.sin(t1), z_bottom)
-        u0 = (r_top * math.cos(t0), r_top * math.sin(t0), z_top)
-        u1 = (r_top * math.cos(t1), r_top * math.sin(t1), z_top)
-        ids.append(facet([b0, b1, u1], material))
-        ids.append(facet([b0, u1, u0], material))
+    for k in range(rings):
+        f0, f1 = k / rings, (k + 1) / rings
+        ra, za = r_bottom + f0 * (r_top - r_bottom), z_bottom + f0 * (z_top - z_bottom)
+        rb, zb = r_bottom + f1 * (r_top - r_bottom), z_bottom + f1 * (z_top - z_bottom)
+        for t0, t1 in zip(th[:-1], th[1:]):
+            b0 = (ra * math.cos(t0), ra * math.sin(t0), za)
+            b1 = (ra * math.cos(t1), ra * math.sin(t1), za)
+            u0 = (rb * math.cos(t0), rb * math.sin(t0), zb)
+            u1 = (rb * math.cos(t1), rb * math.sin(t1), zb)
+            ids.append(facet([b0, b1, u1], material))
+            ids.append(facet([b0, u1, u0], material))
     return ids

@@ -94,8 +94,10 @@ class Repose:
         O.reset()
         self.model = Q.Model(p)
         self.facets = [Q.disc_facet(self.R, 0.0, self.model.pla)]
-        # 48 segments: the polygonal funnel's radius is within 0.2 % of the circle's.
-        self.facets += Q.cone_facets(self.r_out, self.z_outlet, self.r_top, self.z_top, 48, self.model.pla)
+        # 48 segments: the polygonal funnel's radius is within 0.2 % of the circle's;
+        # 4 bands in height: smaller facet boxes, fewer candidate contacts (README "Speed").
+        self.facets += Q.cone_facets(self.r_out, self.z_outlet, self.r_top, self.z_top, 48,
+                                     self.model.pla, rings=4)
         O.dt = self.model.dt
         steps = lambda seconds: max(1, int(round(seconds / O.dt)))  # noqa: E731
         O.engines = self.model.engines([
@@ -361,17 +363,17 @@ def main(argv: list[str] | None = None) -> int:
             old = json.loads(result_path.read_text())
         except json.JSONDecodeError:
             old = {}
-        if old.get("params") == p and old.get("status") == "ok":
+        if P.same_run(old.get("params"), p) and old.get("status") == "ok":
             print(f"{outdir}: already complete (angle {old['angle_height_deg']:.2f} deg)")
             return 0
-        if old.get("params") != p:
+        if not P.same_run(old.get("params"), p):
             print(f"error: {outdir} holds a finished run with other parameters; "
                   "refusing to overwrite it (use another folder)", file=sys.stderr)
             return 4
         result_path.unlink()  # the same parameters, failed before: run again
     ckpt = outdir / CHECKPOINT
     echo_path = outdir / "params.json"
-    if ckpt.exists() and echo_path.exists() and json.loads(echo_path.read_text()).get("params") != p:
+    if ckpt.exists() and echo_path.exists() and not P.same_run(json.loads(echo_path.read_text()).get("params"), p):
         print(f"error: {outdir} holds a checkpoint of other parameters; use another folder",
               file=sys.stderr)
         return 4
