@@ -8,12 +8,12 @@ Each study changes one setting of the `fast` profile back towards the paper's an
 runs the same parameter points with the same seeds (paired: a difference between
 groups is not seed noise of one of them):
 
-* ``modulus``: Young's modulus 390 (the paper's) / 100 / 20 / 5 MPa for quinoa, PLA
+* ``modulus``: Young's modulus 390 (the paper's) / 100 / 20 / 5 / 2 MPa for quinoa, PLA
   at 6.03 times it as in Table 1, at the paper's 0.20 T_R, on a *reduced heap* (20 mm
   chassis, the paper's funnel and 50 mm drop: the impact that stresses the stiffness
   is kept, the heap holds ~200 grains instead of ~3,000) -- full-size heaps at 390 MPa
   cost hours each.
-* ``timestep``: 0.20 against the fast profile's fraction of the Rayleigh time step, at
+* ``timestep``: 0.20 (the paper's) against 0.35 and 0.50 of the Rayleigh time step, at
   the fast modulus, reduced heap.
 * ``paper_point``: the `fast` profile at the paper's calibrated point, four seeds: the
   spread that the complete `paper`-profile run (``results/paper_full``) must fall within.
@@ -49,7 +49,10 @@ from analysis import designs, driver  # noqa: E402
 from analysis.paths import FACTORS_CSV, RESULTS  # noqa: E402
 from analysis.tables import read_factors  # noqa: E402
 
-REDUCED = {"chassis_diameter": 0.02, "n_grains": 1000}
+# The reduced heap: the `tiny` test geometry (20 mm chassis 10 mm under the outlet, a 24 mm
+# funnel top).  With the full 50 mm drop a 20 mm chassis holds no heap at the low point:
+# the grains bounce off (measured: 4 of 975 stayed).
+REDUCED = {"chassis_diameter": 0.02, "outlet_height": 0.01, "funnel_top_diameter": 0.024, "n_grains": 600}
 # E, F, G [1] of each point; the paper's calibrated point is that of results/paper_full.
 POINTS = {"low": (0.24, 0.32, 0.05), "middle": (0.47, 0.49, 0.12), "high": (0.70, 0.66, 0.19),
           "paper": (0.26, 0.38, 0.08)}
@@ -75,12 +78,13 @@ def modulus(e_quinoa: float) -> dict[str, float]:
 
 STUDIES: dict[str, Study] = {
     "modulus": Study("Young's modulus (reduced heap, 0.20 T_R)",
-                     {f"E{int(e / 1e6)}MPa": modulus(e) for e in (5e6, 20e6, 100e6, 390e6)},
-                     "E390MPa", ("low", "middle", "high"), 2,
+                     {f"E{int(e / 1e6)}MPa": modulus(e) for e in (2e6, 5e6, 20e6, 100e6, 390e6)},
+                     "E390MPa", ("low", "high"), 2,
                      base=REDUCED | {"timestep_fraction": 0.20}),
     "timestep": Study("time step (reduced heap, fast modulus)",
-                      {"dt0.20": {"timestep_fraction": 0.20}, "dt_fast": {}},
-                      "dt0.20", ("low", "middle", "high"), 3, base=REDUCED),
+                      {"dt0.20": {"timestep_fraction": 0.20}, "dt0.35": {"timestep_fraction": 0.35},
+                       "dt0.50": {"timestep_fraction": 0.50}},
+                      "dt0.20", ("low", "high"), 2, base=REDUCED),
     "paper_point": Study("seed-to-seed spread at the paper's calibrated point (full size), beside "
                          "the full `paper`-profile run of results/paper_full",
                          {"fast": {}}, "fast", ("paper",), 4),

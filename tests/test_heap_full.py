@@ -23,13 +23,14 @@ DT = 0.005  # housekeeping period [s]
 
 
 def judge(rate: float, heap_growth: float, t_end: float, ratio: float = 0.05,
-          window: float = 0.2, n_grains: int = 7000, start: float = 0.1) -> dict:
+          window: float = 0.2, n_grains: int = 7000, start: float = 0.1, monolayer: int = 641) -> dict:
     """Feed ``rate`` grains/s; of those arriving, a fraction ``heap_growth(t)`` stays."""
     run = object.__new__(repose.Repose)
     run.O = SimpleNamespace(time=0.0)
     run.p = P.resolve(dict(MIDDLE, generation_rate=rate, full_heap_ratio=ratio,
                            full_heap_window_s=window, n_grains=n_grains))
     run.state = {"generated": 0, "feed_cap": None, "heap_full_at_s": None, "growth": []}
+    run.monolayer = monolayer
     run.log = lambda msg: None
     arrived = on = 0.0
     t = 0.0
@@ -67,3 +68,9 @@ def test_the_first_grains_in_the_funnel_are_not_a_full_heap() -> None:
 def test_ratio_zero_feeds_every_grain() -> None:
     st = judge(3000.0, lambda t: 0.0, 3.0, ratio=0.0)
     assert st["feed_cap"] is None and st["generated"] == 7000
+
+
+def test_a_bare_chassis_that_everything_bounces_off_is_not_a_full_heap() -> None:
+    # 2 % of the arrivals stay: 3000 * 1.9 * 0.02 = 114 grains, fewer than a monolayer
+    st = judge(3000.0, lambda t: 0.02, 2.0)
+    assert st["feed_cap"] is None

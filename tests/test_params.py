@@ -59,7 +59,7 @@ def test_missing_and_unknown_keys() -> None:
 def test_fast_profile_differs_from_paper_only_in_its_measured_savings() -> None:
     # benchmarks/fidelity.py measures each of these against the paper's value
     fast, paper = P.PROFILES["fast"], P.PROFILES["paper"]
-    assert {k for k in paper if fast[k] != paper[k]} == {"young_quinoa", "young_pla", "timestep_fraction"}
+    assert {k for k in paper if fast[k] != paper[k]} == {"young_quinoa", "young_pla"}
     assert fast["young_pla"] / fast["young_quinoa"] == pytest.approx(paper["young_pla"] / paper["young_quinoa"],
                                                                    rel=0.01)
 

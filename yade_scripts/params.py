@@ -70,6 +70,10 @@ SETTINGS: dict[str, Spec] = {
     "grain_length": Spec("m", 0.0, INF, lo_open=True, doc="grain length (x)"),
     "grain_width": Spec("m", 0.0, INF, lo_open=True, doc="grain width (y)"),
     "grain_thickness": Spec("m", 0.0, INF, lo_open=True, doc="grain thickness (z)"),
+    "grain_spheres": Spec("1", 6, 64, integer=True,
+                          doc="member spheres of a grain, equal, on an ellipse in its mid-plane; even "
+                              "(the ring is then symmetric about both axes and the extents exact)",
+                          legacy=6),
     "timestep_fraction": Spec("1", 0.0, 1.0, lo_open=True, doc="time step / Rayleigh time step"),
     "chassis_diameter": Spec("m", 0.0, INF, lo_open=True, doc="diameter of the chassis disc"),
     "outlet_diameter": Spec("m", 0.0, INF, lo_open=True, doc="inner diameter of the funnel outlet"),
@@ -115,6 +119,7 @@ _PAPER: dict[str, Any] = {
     "grain_length": 1.8e-3,            # paper's model grain
     "grain_width": 1.7e-3,
     "grain_thickness": 1.1e-3,
+    "grain_spheres": 6,                # paper's model grain: six spheres on the rim
     "timestep_fraction": 0.20,         # paper: 20 % (Simulation parameters) / 25 % (repose model)
     "chassis_diameter": 50e-3,
     "outlet_diameter": 10e-3,
@@ -151,11 +156,11 @@ _TINY: dict[str, Any] = _PAPER | {
 
 # `fast`: the paper's geometry, grains and contact inputs with the savings that leave the
 # angle where it is (benchmarks/fidelity.py measures each; README "Speed"): soft grains
-# (E = 5 / 30 MPa, the paper's quinoa:PLA ratio kept near 6) and a longer time step.
+# (E = 2 / 12 MPa, the paper's quinoa:PLA ratio kept near 6).  The time step stays at
+# 0.20 T_R: at 0.35 fewer grains stayed on a small chassis, at 0.50 a heap blew apart.
 _FAST: dict[str, Any] = _PAPER | {
-    "young_quinoa": 5e6,
-    "young_pla": 30e6,
-    "timestep_fraction": 0.35,
+    "young_quinoa": 2e6,
+    "young_pla": 12e6,
 }
 
 PROFILES: dict[str, dict[str, Any]] = {"paper": _PAPER, "fast": _FAST, "tiny": _TINY}
@@ -248,6 +253,11 @@ def _check(key: str, value: Any, spec: Spec) -> float | int:
 
 def _check_geometry(p: dict[str, Any]) -> None:
     """Relations between settings that single ranges cannot express."""
+    if p["grain_spheres"] % 2:
+        spec = SETTINGS["grain_spheres"]
+        raise ParamError(f"grain_spheres = {p['grain_spheres']} is not allowed; allowed values: even integers "
+                         f"in {spec.interval()} (6, 8, ..., 64): an odd ring is not symmetric, so its extents "
+                         f"and centre of mass would not be the grain's")
     if not p["grain_length"] >= p["grain_width"] >= p["grain_thickness"]:
         raise ParamError("grain sizes must satisfy grain_length >= grain_width >= grain_thickness")
     if p["funnel_top_diameter"] <= p["outlet_diameter"]:

@@ -78,6 +78,8 @@ class Repose:
         rt, ro = p["funnel_top_diameter"] / 2.0, p["outlet_diameter"] / 2.0
         self.z_top = self.z_outlet + (rt - ro) / math.tan(math.radians(p["funnel_half_angle_deg"]))
         self.r_top, self.r_out = rt, ro
+        # grains of a monolayer on the chassis (each covering length x width)
+        self.monolayer = int(math.pi * R * R / (p["grain_length"] * p["grain_width"]))
         # feed_cap: grains fed once the heap was judged full (None while it grows);
         # growth: (t, left the funnel, on the chassis) over the last full_heap_window_s.
         self.state = {"generated": 0, "removed": 0, "rest_since": None,
@@ -164,7 +166,9 @@ class Repose:
         Over the last ``full_heap_window_s`` the grains on the chassis (in flight
         below the outlet included) must have grown by less than ``full_heap_ratio``
         of the grains that left the funnel, with the stream flowing at a quarter
-        of the generation rate at least so that a pause is not mistaken for it.
+        of the generation rate at least so that a pause is not mistaken for it, and
+        with at least a monolayer's worth of grains on the chassis (where everything
+        bounces off a bare disc there is no heap to be full).
         """
         O, p, st = self.O, self.p, self.state
         if p["full_heap_ratio"] <= 0.0 or st.get("feed_cap") is not None:
@@ -175,7 +179,7 @@ class Repose:
         while len(growth) > 2 and growth[1][0] <= O.time - window:
             growth.pop(0)
         t0, left0, on0 = growth[0]
-        if O.time - t0 < window or st["generated"] >= p["n_grains"]:
+        if O.time - t0 < window or st["generated"] >= p["n_grains"] or on_chassis < self.monolayer:
             return
         arrived = left_funnel - left0
         if arrived >= 0.25 * p["generation_rate"] * window and on_chassis - on0 < p["full_heap_ratio"] * arrived:
