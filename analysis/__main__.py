@@ -19,6 +19,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "verify": ("analysis.verification", "relative errors and t-test of repeated runs vs. a measured value"),
     "figures": ("analysis.figures", "write the PNG figures of a stage"),
     "discrepancy": ("analysis.discrepancy", "model-error study: what explains simulated vs. measured"),
+    "model-error": ("analysis.model_error", "model-error study: repose runs with measured inputs, before and after the extension"),
     "calibrate": ("analysis.calibrate", "sequential calibration to a measured angle in few runs, with the consistent set"),
     "run": ("analysis.driver", "run every row of a design table (one per-run process per row; resumable)"),
     "stage": ("analysis.stages", "one stage of the study (pb, steepest, bbd, verify, report); run_all.sh runs them all"),

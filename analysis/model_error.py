@@ -1,0 +1,195 @@
+"""The model-error study's repose runs: measured coefficients as inputs, before and after the extension.
+
+``python -m analysis model-error run VARIANT [--results DIR] [--seeds K] [--profile NAME]
+[--workers N] [--timeout S] [--set KEY=VALUE ...]`` runs the repose test at one point, K
+seeds, through the study driver (resumable, ``DIR/model_error/<variant>/``).
+``python -m analysis model-error summary [--results DIR] [--json]`` compares the variants.
+
+Variants:
+
+* ``measured``: the paper's six-sphere grain with every contact coefficient at its
+  measured value (``doe_tables/measured.csv``: static friction, rolling friction,
+  restitution, quinoa-quinoa and quinoa-PLA; Poisson's ratios at Table 2's middle
+  levels, as nobody measured them).  What a user gets who feeds the lab's numbers in.
+* ``extended``: the extended model of ``DIR/model_error/extension.json`` -- an object
+  with ``settings`` (params.py settings, e.g. ``{"grain_spheres": 12}``), ``factors``
+  (the eight inputs A-H by parameter name, derived from the measurements by the virtual
+  bench tests) and ``source`` (how they were derived).  The measured angle is not used
+  to build it: it is the held-out datum on which the gain is judged.
+
+Summary (``DIR/model_error/summary.json``): per variant the angles [deg] (Eq. 1), their
+mean, standard deviation and 95 % t interval, the error against the measured angle
+(deg and %), and the gain: the change in absolute error with a Welch 95 % interval of
+the difference of the means.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from analysis import designs, driver
+from analysis.errors import InputError
+from analysis.measured import load_measured, lookup
+from analysis.paths import FACTORS_CSV, MEASURED_CSV, RESULTS
+from analysis.tables import read_factors
+
+VARIANTS = ("measured", "extended")
+BASE_SEED = 20241213
+# parameter name -> (quantity, pair) in measured.csv; Poisson's ratios were not measured.
+MEASURED_INPUTS = {
+    "mu_s_qq": ("static_friction", "quinoa-quinoa"), "mu_s_qp": ("static_friction", "quinoa-PLA"),
+    "mu_r_qq": ("rolling_friction", "quinoa-quinoa"), "mu_r_qp": ("rolling_friction", "quinoa-PLA"),
+    "restitution_qq": ("restitution", "quinoa-quinoa"), "restitution_qp": ("restitution", "quinoa-PLA"),
+}
+
+
+def folder(results: Path) -> Path:
+    """``results/model_error``."""
+    return results / "model_error"
+
+
+def measured_factors(measured_csv: Path = MEASURED_CSV) -> dict[str, float]:
+    """The eight inputs A-H from the measurements (Poisson's ratios at Table 2's middle)."""
+    m = load_measured(measured_csv)
+    factors = read_factors(FACTORS_CSV)
+    out = {row["name"]: float(row["centre"]) for _, row in factors.iterrows()}
+    out.update({name: lookup(m, q, pair) for name, (q, pair) in MEASURED_INPUTS.items()})
+    return out
+
+
+def variant_inputs(variant: str, results: Path, measured_csv: Path = MEASURED_CSV) -> tuple[dict[str, float], dict[str, Any], str]:
+    """(factors by name, settings, source) of a variant."""
+    if variant == "measured":
+        return measured_factors(measured_csv), {}, "measured coefficients (doe_tables/measured.csv)"
+    path = folder(results) / "extension.json"
+    if not path.exists():
+        raise InputError(f"{path} does not exist: the extended variant needs the extension's inputs "
+                         "(settings, factors, source)")
+    ext = json.loads(path.read_text(encoding="utf-8"))
+    for key in ("settings", "factors", "source"):
+        if key not in ext:
+            raise InputError(f"{path}: missing key {key!r}")
+    factors = read_factors(FACTORS_CSV)
+    missing = [n for n in factors["name"] if n not in ext["factors"]]
+    if missing:
+        raise InputError(f"{path}: factors lack {', '.join(missing)}")
+    return {k: float(v) for k, v in ext["factors"].items()}, dict(ext["settings"]), str(ext["source"])
+
+
+def design(point: dict[str, float], seeds: int) -> pd.DataFrame:
+    """K repeats at one point (every factor set), each its own seed."""
+    factors = read_factors(FACTORS_CSV)
+    by_symbol = {sym: point[row["name"]] for sym, row in factors.iterrows()}
+    return designs.verification(factors, by_symbol, n_repeats=seeds, base_seed=BASE_SEED)
+
+
+def run_variant(variant: str, args: argparse.Namespace) -> int:
+    """Run (or resume) one variant; 0 when every run finished."""
+    point, settings, source = variant_inputs(variant, args.results, args.measured)
+    out = folder(args.results) / variant
+    out.mkdir(parents=True, exist_ok=True)
+    table = design(point, args.seeds)
+    table["run_id"] = [f"{variant}_{i + 1:02d}" for i in range(len(table))]
+    table.to_csv(out / "design.csv", index=False, float_format="%.10g")
+    options = driver.run_options(args)
+    options = driver.RunOptions(options.profile, options.workers, options.timeout_s, options.scheduler,
+                                {**settings, **options.overrides})
+    (out / "variant.json").write_text(json.dumps({"variant": variant, "source": source, "factors": point,
+                                                  "settings": options.overrides, "profile": options.profile},
+                                                 indent=1), encoding="utf-8")
+    result = driver.run_design(out / "design.csv", out, options, label=f"model_error/{variant}")
+    print(driver.summary(result, f"model_error/{variant}"))
+    return 1 if result.failed else 0
+
+
+def describe(angles: np.ndarray, target: float) -> dict[str, Any]:
+    """Mean, sd, 95 % interval and error against ``target`` of one variant's angles."""
+    n = len(angles)
+    mean = float(np.mean(angles))
+    sd = float(np.std(angles, ddof=1)) if n > 1 else float("nan")
+    half = float(stats.t.ppf(0.975, n - 1) * sd / math.sqrt(n)) if n > 1 else float("nan")
+    return {"n": n, "angles_deg": [float(a) for a in angles], "mean_deg": mean, "sd_deg": sd,
+            "ci95_deg": [mean - half, mean + half], "error_deg": mean - target,
+            "error_pct": 100.0 * (mean - target) / target}
+
+
+def summarize(results: Path, target: float) -> dict[str, Any]:
+    """Both variants' angles against the measured angle, and the gain."""
+    out: dict[str, Any] = {"target_deg": target, "variants": {}}
+    samples = {}
+    for variant in VARIANTS:
+        f = folder(results) / variant / driver.RESPONSES
+        if not f.exists():
+            continue
+        r = pd.read_csv(f)
+        ok = r[r["status"] == "ok"]
+        if ok.empty:
+            continue
+        a = ok["angle_height_deg"].to_numpy(float)
+        samples[variant] = a
+        info = json.loads((folder(results) / variant / "variant.json").read_text())
+        out["variants"][variant] = {**describe(a, target), "source": info["source"], "settings": info["settings"],
+                                    "factors": info["factors"], "profile": info["profile"],
+                                    "wall_time_s_median": float(ok["wall_time_s"].median())}
+    if len(samples) == 2 and min(len(v) for v in samples.values()) >= 2:
+        a, b = samples["measured"], samples["extended"]
+        welch = stats.ttest_ind(b, a, equal_var=False)
+        va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
+        dof = (va + vb) ** 2 / (va ** 2 / (len(a) - 1) + vb ** 2 / (len(b) - 1))
+        half = float(stats.t.ppf(0.975, dof) * math.sqrt(va + vb))
+        diff = float(b.mean() - a.mean())
+        out["gain"] = {"abs_error_before_deg": abs(float(a.mean()) - target),
+                       "abs_error_after_deg": abs(float(b.mean()) - target),
+                       "abs_error_reduction_deg": abs(float(a.mean()) - target) - abs(float(b.mean()) - target),
+                       "mean_shift_deg": diff, "mean_shift_ci95_deg": [diff - half, diff + half],
+                       "welch_p": float(welch.pvalue)}
+    return out
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``python -m analysis model-error``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = __doc__
+    sub = parser.add_subparsers(dest="action", metavar="ACTION")
+    sub.required = True
+    run = sub.add_parser("run", help="run one variant's repose runs")
+    run.add_argument("variant", choices=VARIANTS)
+    run.add_argument("--seeds", type=int, default=3, help="repeats, each its own seed (default %(default)s)")
+    driver.add_run_options(run)
+    summary = sub.add_parser("summary", help="compare the variants with the measured angle")
+    summary.add_argument("--json", action="store_true")
+    for p in (run, summary):
+        p.add_argument("--results", type=Path, default=RESULTS, help="study folder (default %(default)s)")
+        p.add_argument("--measured", type=Path, default=MEASURED_CSV, help="measured data (default %(default)s)")
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run a variant or print the summary."""
+    if args.action == "run":
+        if args.seeds < 2:
+            raise InputError(f"--seeds: {args.seeds}; need at least 2 to show the run-to-run spread")
+        return run_variant(args.variant, args)
+    target = lookup(load_measured(args.measured), "repose_angle")
+    s = summarize(args.results, target)
+    path = folder(args.results) / "summary.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(s, indent=1), encoding="utf-8")
+    if args.json:
+        print(json.dumps(s, indent=1))
+        return 0
+    for name, v in s["variants"].items():
+        print(f"{name:9s} angle {v['mean_deg']:.2f} ± {v['sd_deg']:.2f} deg (n = {v['n']}), "
+              f"error {v['error_deg']:+.2f} deg ({v['error_pct']:+.1f} %)")
+    if "gain" in s:
+        g = s["gain"]
+        print(f"gain: |error| {g['abs_error_before_deg']:.2f} -> {g['abs_error_after_deg']:.2f} deg; shift "
+              f"{g['mean_shift_deg']:+.2f} deg, 95 % CI [{g['mean_shift_ci95_deg'][0]:+.2f}, "
+              f"{g['mean_shift_ci95_deg'][1]:+.2f}], Welch p = {g['welch_p']:.3g}")
+    return 0

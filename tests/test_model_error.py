@@ -1,0 +1,69 @@
+"""The model-error study's comparison of variants (hand-made run tables; no YADE).
+
+Responses are written by the test (stand-ins for finished runs, by design); the gain
+and its Welch interval are checked against a hand computation.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from analysis import model_error as M
+from analysis.errors import InputError
+
+
+def write_variant(results: Path, name: str, angles: list[float]) -> None:
+    d = results / "model_error" / name
+    d.mkdir(parents=True)
+    pd.DataFrame({"run_id": [f"{name}_{i}" for i in range(len(angles))], "status": "ok",
+                  "angle_height_deg": angles, "wall_time_s": 100.0}).to_csv(d / "responses.csv", index=False)
+    (d / "variant.json").write_text(json.dumps({"source": "test", "settings": {}, "factors": {},
+                                                "profile": "fast"}))
+
+
+def test_gain_against_hand_computation(tmp_path: Path) -> None:
+    write_variant(tmp_path, "measured", [30.0, 31.0, 32.0])   # mean 31, sd 1
+    write_variant(tmp_path, "extended", [28.0, 28.5, 29.0])   # mean 28.5, sd 0.5
+    s = M.summarize(tmp_path, 28.14)
+    g = s["gain"]
+    assert s["variants"]["measured"]["error_deg"] == pytest.approx(2.86)
+    assert g["abs_error_before_deg"] == pytest.approx(2.86) and g["abs_error_after_deg"] == pytest.approx(0.36)
+    assert g["abs_error_reduction_deg"] == pytest.approx(2.5)
+    # Welch: se^2 = 1/3 + 0.25/3; dof = se^4 / ((1/3)^2/2 + (0.25/3)^2/2) = 2.941
+    se = math.sqrt(1 / 3 + 0.25 / 3)
+    dof = se ** 4 / ((1 / 3) ** 2 / 2 + (0.25 / 3) ** 2 / 2)
+    assert dof == pytest.approx(2.941, abs=1e-3)
+    from scipy import stats
+    half = stats.t.ppf(0.975, dof) * se
+    assert g["mean_shift_deg"] == pytest.approx(-2.5)
+    assert g["mean_shift_ci95_deg"] == pytest.approx([-2.5 - half, -2.5 + half])
+    assert g["welch_p"] == pytest.approx(2 * stats.t.sf(2.5 / se, dof))
+
+
+def test_one_variant_alone_has_no_gain(tmp_path: Path) -> None:
+    write_variant(tmp_path, "measured", [30.0, 31.0])
+    s = M.summarize(tmp_path, 28.14)
+    assert "gain" not in s and s["variants"]["measured"]["n"] == 2
+
+
+def test_measured_inputs_come_from_measured_csv() -> None:
+    f = M.measured_factors()
+    assert (f["mu_s_qq"], f["mu_s_qp"], f["mu_r_qq"], f["mu_r_qp"]) == (0.468, 0.545, 0.141, 0.124)
+    assert (f["restitution_qq"], f["restitution_qp"]) == (0.347, 0.455)
+    assert (f["poisson_quinoa"], f["poisson_pla"]) == pytest.approx((0.25, 0.36))
+    t = M.design(f, 3)
+    assert len(set(t["seed"])) == 3 and (t["mu_s_qp"] == 0.545).all()
+
+
+def test_extended_variant_needs_its_file(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match="extension.json does not exist"):
+        M.variant_inputs("extended", tmp_path)
+    (tmp_path / "model_error").mkdir()
+    (tmp_path / "model_error" / "extension.json").write_text(json.dumps({"settings": {}, "factors": {"mu_s_qq": 0.4},
+                                                                          "source": "x"}))
+    with pytest.raises(InputError, match="factors lack"):
+        M.variant_inputs("extended", tmp_path)
