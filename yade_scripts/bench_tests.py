@@ -4,7 +4,7 @@ Usage (module form of yade: opens no network port; prints one JSON object)::
 
     /usr/bin/python3 yade_scripts/bench_tests.py sliding --pair qq|qp [--repeats N] [--seed S]
         [--params FILE.json] [--profile NAME] [--orientation random|flat|edge|pointdown]
-        [--rate-deg-s W] [--max-tilt-deg B]
+        [--rate-deg-s W] [--max-tilt-deg B] [--planar] [--set KEY=VALUE ...]
     /usr/bin/python3 yade_scripts/bench_tests.py rolling ...   (same options; default orientation edge)
     /usr/bin/python3 yade_scripts/bench_tests.py drop --pair qq|qp [--height H] ...
 
@@ -28,6 +28,11 @@ rate).  Motion: ``roll`` when the grain's rotation about axes in the plate, time
 height of its centre above its contacts, is at least 0.7 of its displacement,
 ``slide`` below 0.3, ``mixed`` between.  The quinoa-quinoa plate is a dense
 random layer of fixed grains lying flat on a PLA backing ("adhesive plate").
+
+``--set KEY=VALUE`` sets any parameter last (e.g. ``grain_spheres=12``: a grain of 12
+member spheres).  ``--planar`` keeps the tested grain in the x-z plane (its y translation
+and its rotations about x and z blocked): an edge-on grain then rolls about its thickness
+axis only and cannot fall over sideways -- the test of the rim's shape alone, at mu_r = 0.
 
 Drop test: the grain falls a height H (its centre of mass, from release to the
 first contact) with a random orientation and no spin; h is the rebound apex of
@@ -109,10 +114,12 @@ class Protocol:
     max_tilt_deg: float = 80.0    # tilt tests: 'no onset' beyond [deg]
     height_m: float = 0.02        # drop test: fall height H [m]
     bed_spacing: float = BED_SPACING  # quinoa-quinoa plate: lattice spacing [grain lengths]
+    planar: bool = False          # tilt tests: the grain moves in the x-z plane only (``--planar``)
 
 
 # -- inputs ------------------------------------------------------------------------------
-def load_inputs(path: Path | None, profile: str | None, seed: int | None) -> dict:
+def load_inputs(path: Path | None, profile: str | None, seed: int | None,
+                overrides: dict | None = None) -> dict:
     """Resolve the parameter set: a file as for ``repose.py``, or the measured coefficients.
 
     Parameters
@@ -123,6 +130,8 @@ def load_inputs(path: Path | None, profile: str | None, seed: int | None) -> dic
         Profile name; overrides the file's ``profile`` (default ``paper``).
     seed : int or None
         Overrides the parameter set's ``seed``.
+    overrides : dict or None
+        Keys of ``params.SPECS`` set last (``--set``, e.g. ``grain_spheres=12``).
 
     Raises
     ------
@@ -137,7 +146,25 @@ def load_inputs(path: Path | None, profile: str | None, seed: int | None) -> dic
         raw["profile"] = profile
     if seed is not None:
         raw["seed"] = seed
+    raw.update(overrides or {})
     return P.resolve(raw)
+
+
+def parse_set(items: list[str]) -> dict:
+    """``KEY=VALUE`` strings (``--set``) as a dict of numbers; ``params.ParamError`` if malformed."""
+    out: dict = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise P.ParamError(f"--set {item!r} must be KEY=VALUE")
+        if key not in P.SPECS:
+            raise P.ParamError(f"--set: unknown key {key!r}; allowed keys: {', '.join(P.SPECS)}")
+        try:
+            value = json.loads(text)
+        except json.JSONDecodeError:
+            raise P.ParamError(f"--set {key}={text!r}: the value must be a number")
+        out[key] = value
+    return out
 
 
 # -- geometry helpers ----------------------------------------------------------------------
@@ -276,7 +303,8 @@ class Scene:
     def add_grain(self, q: np.ndarray, pos: tuple[float, float, float], vel: tuple[float, float, float]) -> int:
         """Create the tested grain in place (a clump moved after creation leaves its members behind)."""
         self.grain = self.m.add_grain(pos, tuple(q), vel=vel)
-        self.members = list(O.bodies[self.grain].shape.members.keys())
+        # Sorted ids: appendClumped appends the members in template order.
+        self.members = sorted(O.bodies[self.grain].shape.members.keys())
         for k in self.members:
             O.bodies[k].mask = GRAIN_MASK
         return self.grain
@@ -363,6 +391,11 @@ class Tilt:
         xy = tuple(rng.uniform(-0.5 * self.L, 0.5 * self.L, 2)) if pair == "qq" else (0.0, 0.0)
         z = self.scene.contact_height(q, xy) + PLACE_GAP * self.L
         self.scene.add_grain(q, (xy[0], xy[1], z), (0.0, 0.0, 0.0))
+        if proto.planar:
+            # Translation along y and rotations about x and z blocked: an edge-on grain can only roll
+            # about y, in its ring's plane, so it cannot fall over sideways (a coin on its rim is unstable
+            # without a rolling cap: its centre is above its members' centres).
+            O.bodies[self.scene.grain].state.blockedDOFs = "yXZ"
         n_check = max(1, round(CHECK_S / O.dt))
         O.engines = self.scene.engines([PyRunner(iterPeriod=m.p["rolling_fix_period"], command="bench_fix()"),
                                         PyRunner(iterPeriod=n_check, command="bench_check()")])
@@ -388,14 +421,25 @@ class Tilt:
         at_rest = self.quiet_since is not None and O.time - self.quiet_since >= REST_WINDOW_S
         if at_rest or O.time >= SETTLE_MAX_S:
             st = O.bodies[self.scene.grain].state
-            cps = np.array([list(i.geom.contactPoint) for i in self.scene.contacts()]).reshape(-1, 3)
+            touching = self.scene.contacts()
+            cps = np.array([list(i.geom.contactPoint) for i in touching]).reshape(-1, 3)
+            index = {b: k for k, b in enumerate(self.scene.members)}
+            down = touching[int(np.argmax(cps[:, 0]))] if touching else None
             tilt = math.degrees(math.acos(min(1.0, abs(float(self.scene.thickness_axis()[2])))))
             self.rest = {"settled": at_rest, "settle_time_s": O.time, "rest_ke_norm": ke,
                          "rest_tilt_deg": tilt, "rest_pose": rest_pose(tilt), "rest_contacts": len(cps),
                          # Arm of a roll: the centre of mass above its contacts (the plate normal is z).
                          "rest_height_m": st.pos[2] - (float(cps[:, 2].mean()) if len(cps) else 0.0),
                          # Base the grain must tip over: extent of its contacts along the slope (x).
-                         "rest_span_x_m": float(np.ptp(cps[:, 0])) if len(cps) else 0.0}
+                         "rest_span_x_m": float(np.ptp(cps[:, 0])) if len(cps) else 0.0,
+                         # The member the grain must tip over: its contact is the farthest downhill (+x).
+                         "rest_arm_down_m": float(cps[:, 0].max() - st.pos[0]) if len(cps) else 0.0,
+                         # Template indices of the members in contact (member k at 360 k/n deg) ...
+                         "rest_members": sorted({index[i.id1] if i.id1 in index else index[i.id2]
+                                                 for i in touching}),
+                         # ... and of the one farthest downhill.
+                         "rest_member_down": (index[down.id1] if down.id1 in index else index[down.id2])
+                         if touching else None}
             self.rest_pos = Vector3(st.pos)
             self.backing = self.scene.touches_backing()
             O.pause()
@@ -649,6 +693,12 @@ def main(argv: list[str] | None = None) -> int:
                        help="moduli, density, size, time step [default: the file's, else paper]")
         s.add_argument("--orientation", choices=["random", "flat", "edge", "pointdown"], default=orient,
                        help=f"release orientation [default {orient}]")
+        if name != "drop":
+            s.add_argument("--planar", action="store_true",
+                           help="the grain moves in the x-z plane only (no fall sideways): with "
+                                "--orientation edge, a roll about the thickness axis alone")
+        s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                       help="set any parameter last, e.g. grain_spheres=12 (repeatable)")
         s.add_argument("--bed-spacing", type=float, default=BED_SPACING,
                        help=f"qq: lattice spacing of the glued grains [grain lengths] [default {BED_SPACING}]")
         if name == "drop":
@@ -661,10 +711,11 @@ def main(argv: list[str] | None = None) -> int:
                            help=f"'no onset' beyond [default {Protocol.max_tilt_deg}]")
     a = ap.parse_args(argv)
     try:
-        p = load_inputs(a.params, a.profile, a.seed)
+        p = load_inputs(a.params, a.profile, a.seed, parse_set(a.set))
         proto = Protocol(orientation=a.orientation, bed_spacing=a.bed_spacing,
                          **({"height_m": a.height} if a.test == "drop" else
-                            {"rate_deg_s": a.rate_deg_s, "max_tilt_deg": a.max_tilt_deg}))
+                            {"rate_deg_s": a.rate_deg_s, "max_tilt_deg": a.max_tilt_deg,
+                             "planar": a.planar}))
         check_protocol(proto, a.repeats, p)
     except P.ParamError as exc:
         print(f"bad input: {exc}", file=sys.stderr)

@@ -39,25 +39,32 @@ YADE_VERSION = str(getattr(yade.config, "version", "unknown"))
 CLUMP_DISCRETIZATION = 20
 
 
-def grain_template(length: float, width: float, thickness: float) -> list[tuple[tuple[float, float, float], float]]:
-    """Six equal spheres on an ellipse in the grain's mid-plane.
+def grain_template(length: float, width: float, thickness: float,
+                   n: int = 6) -> list[tuple[tuple[float, float, float], float]]:
+    """``n`` equal spheres on an ellipse in the grain's mid-plane (the paper's model: n = 6).
 
     The spheres' radius is half the thickness; their centres lie at angles
-    0, 60, ..., 300 degrees on an ellipse whose semi-axes make the clump's
-    extents exactly ``length`` (x), ``width`` (y) and ``thickness`` (z).
+    0, 360/n, ..., 360 (n - 1)/n degrees on an ellipse whose semi-axes make the
+    clump's extents exactly ``length`` (x), ``width`` (y) and ``thickness`` (z):
+    a = length/2 - r, and b = (width/2 - r) / max_k |sin(360 k/n)|, the largest
+    |sin| being that of the angle 360 (n//4)/n (60 degrees for n = 6, 90 for n a
+    multiple of 4).  ``n`` must be even (an odd ring reaches only one end of its
+    long axis) and at least 6.
 
     Returns
     -------
     list of ((x, y, z), radius)
         Member centres in the grain frame [m] and radii [m].
     """
+    if n < 6 or n % 2:
+        raise ValueError(f"a grain needs an even number of spheres >= 6, not {n}")
     r = thickness / 2.0
     a = length / 2.0 - r
-    b = (width / 2.0 - r) / math.sin(math.radians(60.0))
+    b = (width / 2.0 - r) / math.sin(math.radians(360.0 * (n // 4) / n))
     if a < 0 or b < 0:
         raise ValueError("grain length and width must exceed its thickness")
     return [((a * math.cos(t), b * math.sin(t), 0.0), r)
-            for t in np.radians(np.arange(0.0, 360.0, 60.0))]
+            for t in np.radians(np.arange(n) * 360.0 / n)]
 
 
 def template_extents(template: list[tuple[tuple[float, float, float], float]]) -> tuple[float, float, float]:
@@ -121,7 +128,8 @@ class Model:
 
     def __init__(self, p: dict, existing: bool = False) -> None:
         self.p = p
-        self.template = grain_template(p["grain_length"], p["grain_width"], p["grain_thickness"])
+        self.template = grain_template(p["grain_length"], p["grain_width"], p["grain_thickness"],
+                                       p["grain_spheres"])
         self.r_member = min(m[1] for m in self.template)
         self.bounding_radius = p["grain_length"] / 2.0
         self.dt_rayleigh = rayleigh_time_step(self.r_member, p["density_quinoa"], p["young_quinoa"],
@@ -133,11 +141,13 @@ class Model:
         e_qp = effective_modulus(p["young_quinoa"], p["poisson_quinoa"], p["young_pla"], p["poisson_pla"])
         # Characteristic load for k_r: the weight of about ten grains (a heap a few grains deep).
         force = 10.0 * self.grain_mass * GRAVITY
-        self.kr_qq = rolling_stiffness(p["rolling_stiffness_factor"], max(p["mu_r_qq"], 1e-3), e_qq,
-                                       self.r_member / 2.0, force)
+        # mu_r = 0 means no rolling moment: k_r = 0.  (A cap of 0 is no cap in YADE's Mindlin
+        # law -- `if (MomentMax > 0)` -- so a spring with k_r > 0 would stay elastic, uncapped.)
+        self.kr_qq = rolling_stiffness(p["rolling_stiffness_factor"], p["mu_r_qq"], e_qq,
+                                       self.r_member / 2.0, force) if p["mu_r_qq"] > 0 else 0.0
         # Facets: Ig2_Facet_Sphere_ScGeom uses refR1 = 2 r, so R* = 2r/3 in the Hertz law.
-        self.kr_qp = rolling_stiffness(p["rolling_stiffness_factor"], max(p["mu_r_qp"], 1e-3), e_qp,
-                                       2.0 * self.r_member / 3.0, force)
+        self.kr_qp = rolling_stiffness(p["rolling_stiffness_factor"], p["mu_r_qp"], e_qp,
+                                       2.0 * self.r_member / 3.0, force) if p["mu_r_qp"] > 0 else 0.0
         if existing:
             labels = [m.label for m in O.materials]
             self.quinoa, self.pla = labels.index("quinoa"), labels.index("pla")
