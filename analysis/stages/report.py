@@ -10,12 +10,30 @@ every figure, the run costs, every decision with its reason and override, and a 
 where this study differs from the paper and what that means. Stages not run yet are
 named as such. The paper's numbers below are transcribed from its tables and text
 (``tests/data/`` and ``analysis/PAPER_CHECK.md`` check them).
+
+After them, three sections from the side studies, each from its files under the results
+folder only, and each naming the command that makes a missing file ("not run yet: ..."):
+
+* *Speed*: ``fidelity/fidelity.csv`` (``benchmarks/fidelity.py``), one table per study
+  with its largest paired difference, and ``speed/profiles.json``
+  (``benchmarks/bench_profiles.py --json``), the fast profile's figures against the
+  paper profile's with their ratio.
+* *Fewer runs*: ``calibrate/calibration.json`` (``python -m analysis calibrate``) beside
+  the chain's own runs and verification, and ``calibration_benchmark/fake_benchmark.md``
+  (``benchmarks/bench_calibrate.py``) included.
+* *Model error*: ``model_error/summary.json`` (``python -m analysis model-error
+  summary``), and ``model_error/bench.md`` and ``model_error/cause.md`` (hand-written)
+  included as they are, their headings moved two levels down.
 """
 from __future__ import annotations
 
 import argparse
+import functools
+import importlib.util
 import json
 import math
+import re
+import sys
 import time
 from pathlib import Path
 from typing import Any, Sequence
@@ -24,6 +42,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.measured import load_measured, lookup
+from analysis.paths import BENCHMARKS, ROOT
 from analysis.stages.common import RESPONSE, STAGES, add_common, measured_angle, stage_dir, write_text
 from analysis.tables import read_factors
 
@@ -357,6 +376,483 @@ def differences(study: dict, factors: pd.DataFrame) -> list[str]:
     return out or ["Nothing to compare yet."]
 
 
+# ---------------------------------------------------------------- side studies
+
+FIDELITY_SCRIPT: Path = BENCHMARKS / "fidelity.py"
+# bench_profiles.py's figures: label of each (its FIGURES, in its order); others are shown by key.
+PROFILE_FIGURES: dict[str, str] = {
+    "wall_time_s": "wall time [s]", "steps_per_s": "steps per second", "simulated_time_s": "simulated time [s]",
+    "grains_generated": "grains fed", "grains_on_chassis": "grains on the chassis",
+    "peak_memory_mb": "peak memory [MB]", "angle_height_deg": "angle Eq. 1 [°]",
+}
+# ratio_paper_over_fast key -> figure it is the ratio of
+PROFILE_RATIOS: dict[str, str] = {"wall_time": "wall_time_s", "steps_per_s": "steps_per_s"}
+
+
+def _num(v: Any) -> float | None:
+    """``v`` as a finite float, ``None`` if it is missing, NaN or not a number."""
+    if isinstance(v, bool) or v is None:
+        return None
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+def _fmt(v: Any, spec: str) -> str | None:
+    """``v`` formatted with ``spec`` (e.g. ``".2f"``), ``None`` (shown as –) if it is not a finite number."""
+    x = _num(v)
+    return None if x is None else format(x, spec)
+
+
+def _sig(v: Any) -> str | None:
+    """A figure to 4 significant digits, large ones in full with thousands separators (90,000, not 9e+04)."""
+    x = _num(v)
+    if x is None:
+        return None
+    return f"{x:,.0f}" if abs(x) >= 1e4 else f"{x:.4g}"
+
+
+def _interval(pair: Any, spec: str = ".2f", unit: str = "°") -> str:
+    """``[lo, hi]`` as ``lo–hi unit``; ``–`` if either end is missing."""
+    if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+        return "–"
+    lo, hi = _fmt(pair[0], spec), _fmt(pair[1], spec)
+    return "–" if lo is None or hi is None else f"{lo} to {hi}{unit}"
+
+
+def _shown_path(path: Path) -> str:
+    """``path`` as a command would name it: relative to the repository when inside it."""
+    try:
+        return Path(path).resolve().relative_to(ROOT).as_posix()
+    except ValueError:
+        return str(path)
+
+
+def not_run(command: str, what: str = "") -> str:
+    """The line of a missing file: ``<what>not run yet: `command```.
+
+    Parameters
+    ----------
+    command
+        The command that writes the file.
+    what
+        Optional lead-in, e.g. ``"Sequential calibration: "``.
+
+    Returns
+    -------
+    str
+        One markdown line.
+    """
+    return f"{what}not run yet: `{command}`"
+
+
+def include_markdown(path: Path, shift: int = 2) -> list[str]:
+    """A markdown file's lines as they are, its headings ``shift`` levels down (to nest under a section).
+
+    Parameters
+    ----------
+    path
+        The file (UTF-8).
+    shift
+        Levels added to each heading (at most level 6); lines in code fences are left alone.
+
+    Returns
+    -------
+    list of str
+        The lines, trailing blank lines dropped.
+    """
+    out: list[str] = []
+    fence = False
+    for line in path.read_text(encoding="utf-8").splitlines():
+        if line.lstrip().startswith(("```", "~~~")):
+            fence = not fence
+        elif not fence and re.match(r"#{1,6} ", line):
+            hashes = len(line) - len(line.lstrip("#"))
+            line = "#" * min(6, hashes + shift) + line[hashes:]
+        out.append(line)
+    while out and not out[-1].strip():
+        out.pop()
+    return out
+
+
+@functools.lru_cache(maxsize=1)
+def fidelity_studies() -> dict[str, tuple[str, str]]:
+    """Each fidelity study's title and reference group, from ``benchmarks/fidelity.py``'s ``STUDIES``.
+
+    The script is imported by path (it imports ``analysis`` and scipy, no YADE). When it
+    cannot be imported the report still shows the tables, without titles.
+
+    Returns
+    -------
+    dict
+        ``{study: (doc, reference group)}``; empty if the script cannot be imported.
+    """
+    try:
+        spec = importlib.util.spec_from_file_location("_report_fidelity", FIDELITY_SCRIPT)
+        if spec is None or spec.loader is None:
+            return {}
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = module  # its dataclasses look their module up there
+        spec.loader.exec_module(module)
+        return {name: (st.doc, st.reference) for name, st in module.STUDIES.items()}
+    except Exception:  # noqa: BLE001 -- a broken benchmark script must not stop the report
+        sys.modules.pop("_report_fidelity", None)
+        return {}
+
+
+def _largest_difference(sub: pd.DataFrame, reference: str | None) -> str:
+    """The sentence on a fidelity study's largest |difference| to its reference group."""
+    ref = f"`{reference}`" if reference else "the reference group"
+    others = sub if reference is None else sub[sub["group"] != reference]
+    others = others[pd.to_numeric(others["diff_deg"], errors="coerce").notna()]
+    if reference is None:
+        others = others[others["diff_deg"].astype(float) != 0]
+    if others.empty:
+        return (f"No paired difference yet: {ref} has no finished runs at the same points and seeds as the "
+                "other groups.")
+    r = others.loc[others["diff_deg"].astype(float).abs().idxmax()]
+    d, half = float(r["diff_deg"]), _num(r["diff_ci95_deg"])
+    txt = f"Largest |difference| to {ref}: {d:+.2f}° (`{r['group']}` at the {r['point']} point)"
+    if half is None:
+        return txt + "; no 95 % interval (fewer than two seed pairs)."
+    contains = abs(d) <= half
+    return (txt + f", 95 % CI {d - half:+.2f} to {d + half:+.2f}°: the interval "
+            + ("contains 0 (not distinguishable from seed noise with these seeds)." if contains else
+               "does not contain 0 (a real difference)."))
+
+
+def fidelity_section(results: Path) -> list[str]:
+    """Tables of ``<results>/fidelity/fidelity.csv``: per study, point and group, and its largest difference.
+
+    Parameters
+    ----------
+    results
+        The results folder.
+
+    Returns
+    -------
+    list of str
+        Markdown lines; a "not run yet" line when the file is missing.
+    """
+    path = results / "fidelity" / "fidelity.csv"
+    if not path.is_file():
+        return [not_run(f".venv/bin/python benchmarks/fidelity.py --out {_shown_path(results / 'fidelity')}",
+                        "Fidelity of the `fast` profile: ")]
+    table = pd.read_csv(path)
+    if table.empty:
+        return ["Fidelity of the `fast` profile: `fidelity/fidelity.csv` holds no finished run."]
+    studies = fidelity_studies()
+    lines = ["Fidelity of the `fast` profile (`fidelity/fidelity.csv`, `benchmarks/fidelity.py`): each study sets "
+             "one saving of the `fast` profile back towards the paper's setting and runs the same points with the "
+             "same seeds. Angle: Eq. (1) [°], mean and sd over the seeds; difference: the group minus the study's "
+             "reference group, paired by seed, with the half width of its 95 % confidence interval.", ""]
+    for study, sub in table.groupby("study", sort=False):
+        doc, reference = studies.get(str(study), (None, None))
+        tab = pd.DataFrame({
+            "point": sub["point"], "group": sub["group"],
+            "reference": ["yes" if g == reference else "" for g in sub["group"]],
+            "runs": sub["n"].astype(int),
+            "angle mean [°]": [_fmt(v, ".2f") for v in sub["angle_mean_deg"]],
+            "sd [°]": [_fmt(v, ".2f") for v in sub["angle_sd_deg"]],
+            "profile angle [°]": [_fmt(v, ".2f") for v in sub["profile_mean_deg"]],
+            "difference [°]": [_fmt(v, "+.2f") for v in sub["diff_deg"]],
+            "95 % CI ± [°]": [_fmt(v, ".2f") for v in sub["diff_ci95_deg"]],
+            "wall median [s]": [_fmt(v, ".0f") for v in sub["wall_median_s"]],
+        })
+        if reference is None:
+            tab = tab.drop(columns="reference")
+        title = f"`{study}`: {doc}" if doc else f"`{study}`"
+        lines += [f"### {title}", "", md_table(tab), "", _largest_difference(sub, reference), ""]
+    return lines[:-1]
+
+
+def profiles_section(results: Path) -> list[str]:
+    """The fast profile's figures against the paper profile's, from ``<results>/speed/profiles.json``.
+
+    Parameters
+    ----------
+    results
+        The results folder.
+
+    Returns
+    -------
+    list of str
+        Markdown lines: the table (median of the fast runs with their range, the paper
+        figure, the ratio paper/fast) and whether the paper's wall time is a projection;
+        a "not run yet" line when the file is missing.
+    """
+    path = results / "speed" / "profiles.json"
+    if not path.is_file():
+        r = _shown_path(results)
+        return [not_run(f".venv/bin/python benchmarks/bench_profiles.py --fast {r}/fidelity/paper_point/fast "
+                        f"--paper {r}/paper_full/run --json > {r}/speed/profiles.json",
+                        "Cost per run, `fast` against `paper` profile: ")]
+    p = json.loads(path.read_text(encoding="utf-8"))
+    fast, paper = p.get("fast", {}), p.get("paper", {})
+    ratios = {PROFILE_RATIOS.get(k, k): v for k, v in p.get("ratio_paper_over_fast", {}).items()}
+    keys = [k for k in PROFILE_FIGURES if k in fast] + [
+        k for k in fast if k not in PROFILE_FIGURES and k != "n" and not k.endswith("_range")]
+    rows = []
+    for k in keys:
+        rng = fast.get(k + "_range")
+        pv = _sig(paper.get(k))
+        if pv is not None and k == "wall_time_s" and paper.get("projected"):
+            pv += " (projected)"
+        rows.append({"figure": PROFILE_FIGURES.get(k, k), "fast (median)": _sig(fast.get(k)),
+                     "fast range": None if not isinstance(rng, list) or len(rng) != 2 else
+                     f"{_sig(rng[0])}–{_sig(rng[1])}",
+                     "paper": pv, "paper / fast": _fmt(ratios.get(k), ".3g")})
+    point = ", ".join(f"{k} = {v:g}" for k, v in p.get("point", {}).items())
+    lines = [f"Cost per run, `fast` against `paper` profile (`speed/profiles.json`, "
+             f"`benchmarks/bench_profiles.py`), at {point or 'one parameter point'}: {fast.get('n', '?')} fast "
+             f"run(s), medians; the paper profile's "
+             + ("run not finished (see below)." if paper.get("projected")
+                else f"{paper.get('n', '?')} finished run(s)."),
+             "", md_table(pd.DataFrame(rows)), ""]
+    wall = _num(ratios.get("wall_time_s"))
+    if wall is not None:
+        txt = f"A paper-profile run costs {wall:.3g} times the wall time of a fast one"
+        wp, wf = _num(paper.get("wall_time_s")), _num(fast.get("wall_time_s"))
+        if wp is not None and wf is not None:
+            txt += f" ({_sig(wp)} s = {wp / 3600:.3g} h against {_sig(wf)} s)"
+        lines.append(txt + ".")
+    if paper.get("projected"):
+        txt = "The paper profile's wall time is a **projection**, not a measurement: its run"
+        done, wdone = _num(paper.get("simulated_time_done_s")), _num(paper.get("wall_time_done_s"))
+        if done is not None and wdone is not None:
+            txt += f" had simulated {done:.3g} s in {_sig(wdone)} s ({wdone / 3600:.3g} h) of wall time"
+        ratio, span = _num(paper.get("cost_ratio_over_span")), paper.get("span_s")
+        if ratio is not None:
+            txt += (f"; over {_interval(span, '.2f', ' s')} of simulated time it cost {ratio:.3g} times the fast "
+                    "runs, and that ratio is applied to what the fast runs needed from there to rest")
+        rng = paper.get("wall_time_range_s")
+        if isinstance(rng, list) and len(rng) == 2 and _num(rng[0]) is not None and _num(rng[1]) is not None:
+            txt += (f" (range over the fast runs {_sig(rng[0])}–{_sig(rng[1])} s, "
+                    f"{rng[0] / 3600:.3g}–{rng[1] / 3600:.3g} h)")
+        lines.append(txt + ".")
+    return lines
+
+
+def speed_section(results: Path) -> list[str]:
+    """Section "Speed": the fidelity tables and the cost per run.
+
+    See :func:`fidelity_section` and :func:`profiles_section`.
+
+    Parameters
+    ----------
+    results
+        The results folder.
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
+    return [*fidelity_section(results), "", *profiles_section(results)]
+
+
+def chain_runs(study: dict) -> dict[str, int]:
+    """Finished runs (status ok) of each chain stage that has responses.
+
+    Parameters
+    ----------
+    study
+        :func:`load_study`'s result.
+
+    Returns
+    -------
+    dict
+        ``{stage: finished runs}``, only stages with a ``responses.csv``.
+    """
+    return {st: int((study[st]["responses"]["status"] == "ok").sum())
+            for st in STAGES if study[st]["responses"] is not None}
+
+
+def _point(values: dict[str, Any], symbols: Sequence[str]) -> str | None:
+    """``E = 0.26, F = 0.38`` of the given symbols; ``None`` if none is there."""
+    parts = [f"{s} = {values[s]:.4g}" for s in symbols if _num(values.get(s)) is not None]
+    return ", ".join(parts) or None
+
+
+def calibration_section(results: Path, study: dict, factors: pd.DataFrame) -> list[str]:
+    """Section "Fewer runs": the sequential calibration beside the chain, and the fake benchmark.
+
+    Parameters
+    ----------
+    results
+        The results folder.
+    study
+        :func:`load_study`'s result (the chain's runs, optimum and verification).
+    factors
+        Factors table (parameter names, Table 2 ranges).
+
+    Returns
+    -------
+    list of str
+        Markdown lines: a table of runs used, chosen point, predicted angle with its
+        interval, verification mean and errors for both methods; the consistent set's
+        extent per factor; ``calibration_benchmark/fake_benchmark.md`` included. "Not
+        run yet" lines name the commands of what is missing.
+    """
+    r = _shown_path(results)
+    path = results / "calibrate" / "calibration.json"
+    cal = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else None
+    runs = chain_runs(study)
+    v = study["verify"]["analysis"]
+    opt = study["bbd"]["decisions"].get("optimum")
+    lines: list[str] = []
+    if cal is None:
+        lines.append(not_run(f".venv/bin/python -m analysis calibrate --target {measured_angle():g} "
+                             f"--out {r}/calibrate", "Sequential calibration: "))
+        lines.append("")
+    if not runs:
+        lines += [not_run(f"./run_all.sh --results {r}", "The full chain: "), ""]
+    if cal is not None or runs:
+        tol = _num(cal.get("tolerance_pct")) if cal else None
+        tol = 1.0 if tol is None else tol
+        rows: dict[str, list[Any]] = {}
+        if cal is not None:
+            symbols = cal.get("factors", [])
+            cv = cal.get("verification", {})
+            level = _num(cal.get("level"))
+            lev = f"{100 * level:g} % " if level is not None else ""
+            rows["sequential calibration"] = [
+                f"{cal.get('n_simulations')} ({cal.get('n_initial')} initial, {cal.get('n_sequential')} sequential, "
+                f"{cal.get('n_verify')} verification; budget {cal.get('budget')})",
+                _point(cal.get("chosen", {}), symbols),
+                f"{_fmt(cal.get('predicted_deg'), '.2f')}° ({lev}interval of the mean "
+                f"{_interval(cal.get('interval_mean_deg'))}, "
+                f"of a new run {_interval(cal.get('interval_new_run_deg'))})",
+                f"{_fmt(cv.get('mean'), '.2f')}° (n = {cv.get('n')})" if "mean" in cv else cv.get("note", "–"),
+                _fmt(cv.get("relative_error_of_mean_pct"), ".2f"), _fmt(cv.get("mean_relative_error_pct"), ".2f"),
+                "yes" if cal.get("reached") else "no"]
+        if runs:
+            pred = (opt or {}).get("predicted")
+            bbd = study["bbd"]["analysis"] or {}
+            level = _num((bbd.get("optimum") or {}).get("prediction_interval_level"))
+            lev = f"{100 * level:g} % " if level is not None else ""
+            rows["full chain"] = [
+                f"{sum(runs.values())} (" + ", ".join(f"{st} {n}" for st, n in runs.items()) + ")",
+                _point(opt["value"], list(opt["value"])) if opt else None,
+                f"{_fmt(pred, '.2f')}° ({lev}prediction interval of a new run "
+                f"{_interval((opt or {}).get('prediction_interval'))})" if _num(pred) is not None else None,
+                f"{v['mean']:.2f}° (n = {v['n']})" if v else None,
+                _fmt(v["relative_error_of_mean_pct"], ".2f") if v else None,
+                _fmt(v["mean_relative_error_pct"], ".2f") if v else None,
+                ("yes" if v["relative_error_of_mean_pct"] <= tol else "no") if v else None]
+        names = ["runs used (finished)", "chosen point", "predicted angle", "verification mean",
+                 "verification error [%] (of the mean)", "paper's average error [%] (mean of per-run errors)",
+                 f"reached (mean within {tol:g} % of the target)"]
+        tab = pd.DataFrame({"": names, **rows})
+        lines += ["Runs used and error reached by the sequential calibration (`calibrate/calibration.json`, "
+                  "`python -m analysis calibrate`) and by this study's chain (finished runs of "
+                  + ", ".join(STAGES) + "; its verification stage):", "", md_table(tab), ""]
+    if cal is not None:
+        cs = cal.get("consistent_set", {})
+        extent, region, chosen = cs.get("extent", {}), cal.get("region", {}), cal.get("chosen", {})
+        rows_e = []
+        for s in cal.get("factors", []):
+            ext, reg = extent.get(s), region.get(s)
+            rows_e.append({"factor": s, "parameter": factors.at[s, "name"] if s in factors.index else None,
+                           "region": _interval(reg, ".3g", ""), "chosen": _fmt(chosen.get(s), ".4g"),
+                           "consistent min": _fmt(ext[0], ".3g") if ext else None,
+                           "consistent max": _fmt(ext[1], ".3g") if ext else None})
+        share = _num(cs.get("share_of_region"))
+        lines += [f"The consistent set (every point whose interval for the seed-averaged angle, widened by the "
+                  f"measurement's uncertainty, contains the target; {cs.get('criterion', '')}) covers "
+                  + (f"{100 * share:.3g} %" if share is not None else "an unknown share")
+                  + " of the region; its extent per factor:", "", md_table(pd.DataFrame(rows_e)), ""]
+    bench = results / "calibration_benchmark" / "fake_benchmark.md"
+    if bench.is_file():
+        lines += ["Many seeds on analytic fakes ([`calibration_benchmark/fake_benchmark.md`]"
+                  "(calibration_benchmark/fake_benchmark.md), included):", "", *include_markdown(bench)]
+    else:
+        lines.append(not_run(f".venv/bin/python benchmarks/bench_calibrate.py --seeds 100 --out "
+                             f"{r}/calibration_benchmark", "Many-seed comparison on analytic fakes: "))
+    while lines and not lines[-1]:
+        lines.pop()
+    return lines
+
+
+def model_error_section(results: Path) -> list[str]:
+    """Section "Model error": measured against simulated per variant, the gain, the bench tests and the cause.
+
+    Parameters
+    ----------
+    results
+        The results folder.
+
+    Returns
+    -------
+    list of str
+        Markdown lines from ``model_error/summary.json`` (a table per variant: runs,
+        mean, sd, 95 % interval, error against the measured angle; each variant's inputs;
+        the gain with its Welch interval), then ``model_error/bench.md`` and
+        ``model_error/cause.md`` included if present.
+    """
+    r = _shown_path(results)
+    folder = results / "model_error"
+    path = folder / "summary.json"
+    lines: list[str] = []
+    if not path.is_file():
+        lines.append(not_run(f".venv/bin/python -m analysis model-error summary --results {r}",
+                             "Measured against simulated: ")
+                     + f" (after `.venv/bin/python -m analysis model-error run measured --results {r}` and "
+                       "`... run extended`)")
+    else:
+        s = json.loads(path.read_text(encoding="utf-8"))
+        target = _num(s.get("target_deg"))
+        variants = s.get("variants", {})
+        if not variants:
+            lines.append(not_run(f".venv/bin/python -m analysis model-error run measured --results {r}",
+                                 "Measured against simulated: no variant has finished runs; "))
+        else:
+            rows = [{"variant": name, "runs": v.get("n"), "profile": v.get("profile"),
+                     "simulated mean [°]": _fmt(v.get("mean_deg"), ".2f"), "sd [°]": _fmt(v.get("sd_deg"), ".2f"),
+                     "95 % CI of the mean": _interval(v.get("ci95_deg")),
+                     "measured [°]": _fmt(target, ".2f"),
+                     "error [°]": _fmt(v.get("error_deg"), "+.2f"), "error [%]": _fmt(v.get("error_pct"), "+.1f"),
+                     "wall median [s]": _fmt(v.get("wall_time_s_median"), ".0f")} for name, v in variants.items()]
+            lines += ["The measured repose angle against the simulated one (`model_error/summary.json`, "
+                      "`python -m analysis model-error summary`; Eq. 1, one run per seed; error = simulated mean "
+                      "minus measured):", "", md_table(pd.DataFrame(rows)), ""]
+            for name, v in variants.items():
+                settings = v.get("settings") or {}
+                inputs = ", ".join(f"{k} = {x:.4g}" if _num(x) is not None else f"{k} = {x}"
+                                   for k, x in (v.get("factors") or {}).items())
+                lines.append(f"- `{name}`: {v.get('source', '')}; settings "
+                             + (", ".join(f"{k} = {x}" for k, x in settings.items()) or "those of the profile")
+                             + (f"; inputs {inputs}" if inputs else "") + ".")
+            lines.append("")
+        g = s.get("gain")
+        if g:
+            ci = g.get("mean_shift_ci95_deg") or [None, None]
+            lo, hi = _num(ci[0]), _num(ci[1])
+            verdict = ("" if lo is None or hi is None else
+                       "; the interval contains 0: no shift shown at these seeds" if lo <= 0 <= hi else
+                       "; the interval excludes 0")
+            lines.append(f"Gain of the extension: |error| {_fmt(g.get('abs_error_before_deg'), '.2f')}° → "
+                         f"{_fmt(g.get('abs_error_after_deg'), '.2f')}° (reduction "
+                         f"{_fmt(g.get('abs_error_reduction_deg'), '+.2f')}°); mean shift "
+                         f"{_fmt(g.get('mean_shift_deg'), '+.2f')}°, Welch 95 % CI {_interval(ci, '+.2f')}, "
+                         f"p = {_fmt(g.get('welch_p'), '.3g')}{verdict}.")
+        elif variants:
+            lines.append("Gain of the extension: needs both variants (measured, extended) with at least 2 "
+                         "finished runs each.")
+    for name, what in (("bench.md", "The bench tests before and after the extension"),
+                       ("cause.md", "The cause, and its evidence")):
+        f = folder / name
+        lines.append("")
+        if f.is_file():
+            lines += [f"{what} ([`model_error/{name}`](model_error/{name}), included as written):", "",
+                      *include_markdown(f)]
+        else:
+            lines.append(f"{what}: not written yet (`{r}/model_error/{name}`).")
+    return lines
+
+
 def build_report(results: Path) -> str:
     """The whole report as markdown."""
     factors = read_factors()
@@ -379,7 +875,11 @@ def build_report(results: Path) -> str:
              "## 3. Box–Behnken design and response surface", "", *bbd_section(study["bbd"], results), "",
              "## 4. Calibrated parameters and verification", "",
              *verify_section(study["verify"], study, factors, results), "",
-             "## Run costs", "", *costs_section(study), ""]
+             "## Run costs", "", *costs_section(study), "",
+             "## Speed: the fast profile against the paper profile", "", *speed_section(results), "",
+             "## Fewer runs: sequential calibration against the full chain", "",
+             *calibration_section(results, study, factors), "",
+             "## Model error: what the simulation gets wrong", "", *model_error_section(results), ""]
     return "\n".join(lines)
 
 

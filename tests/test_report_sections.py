@@ -1,0 +1,289 @@
+"""The report's side-study sections: speed, fewer runs, model error (``analysis/stages/report.py``).
+
+Every input file here is a hand-made stand-in written into ``tmp_path`` with the columns
+and keys of the scripts that write the real ones (``benchmarks/fidelity.py``,
+``benchmarks/bench_profiles.py --json``, ``python -m analysis calibrate``,
+``benchmarks/bench_calibrate.py``, ``python -m analysis model-error summary``); the
+numbers are invented, chosen so that each figure the report prints can be checked. No
+YADE run, no simulation: pure Python.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from analysis.stages import report
+from analysis.tables import read_factors
+
+FIDELITY_COLUMNS = ["study", "point", "group", "n", "angle_mean_deg", "angle_sd_deg", "profile_mean_deg",
+                    "wall_median_s", "diff_deg", "diff_ci95_deg"]
+
+
+def write_json(path: Path, obj: object) -> None:
+    """``obj`` as JSON at ``path``, folders created."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(obj), encoding="utf-8")
+
+
+def write_fidelity(results: Path) -> None:
+    """A fidelity.csv: ``timestep`` with a paired difference whose CI excludes 0, ``modulus`` without its reference."""
+    rows = [
+        ("timestep", "low", "dt0.20", 2, 13.79, 0.73, 3.04, 26.4, 0.0, 0.0),
+        ("timestep", "low", "dt0.35", 2, 10.24, 0.63, 0.04, 17.2, -3.55, 1.20),
+        ("timestep", "high", "dt0.20", 2, 28.73, 2.00, 22.7, 45.0, 0.0, 0.0),
+        ("timestep", "high", "dt0.50", 2, 24.53, 0.91, 16.4, 14.3, -4.20, 2.50),
+        ("modulus", "low", "E2MPa", 2, 11.38, 2.18, 2.59, 30.5, float("nan"), float("nan")),
+        ("modulus", "low", "E20MPa", 1, 14.99, float("nan"), 0.41, 70.1, float("nan"), float("nan")),
+    ]
+    (results / "fidelity").mkdir(parents=True, exist_ok=True)
+    pd.DataFrame(rows, columns=FIDELITY_COLUMNS).to_csv(results / "fidelity" / "fidelity.csv", index=False)
+
+
+def profiles(projected: bool) -> dict:
+    """A profiles.json: fast medians of 3 runs, the paper run finished or projected."""
+    fast = {"n": 3, "wall_time_s": 600.0, "wall_time_s_range": [550.0, 700.0], "steps_per_s": 200.0,
+            "steps_per_s_range": [180.0, 210.0], "angle_height_deg": 27.5, "angle_height_deg_range": [27.0, 28.1]}
+    if projected:
+        paper = {"projected": True, "simulated_time_done_s": 0.42, "wall_time_done_s": 36000.0,
+                 "cost_ratio_over_span": 55.0, "span_s": [0.3, 0.42], "wall_time_s": 90000.0,
+                 "wall_time_range_s": [80000.0, 99000.0]}
+        ratio = {"wall_time": 150.0}
+    else:
+        paper = {"n": 1, "wall_time_s": 90000.0, "steps_per_s": 4.0, "angle_height_deg": 28.0}
+        ratio = {"wall_time": 150.0, "steps_per_s": 0.02}
+    return {"point": {"mu_s_qq": 0.26, "mu_s_qp": 0.38}, "fast": fast, "paper": paper,
+            "ratio_paper_over_fast": ratio}
+
+
+def calibration() -> dict:
+    """A calibration.json with the keys of ``analysis.calibrate.report``."""
+    return {
+        "target": 28.14, "tolerance_pct": 1.0, "factors": ["E", "F", "G"],
+        "region": {"E": [0.2, 0.4], "F": [0.31, 0.45], "G": [0.04, 0.1]}, "fixed": {},
+        "chosen": {"E": 0.2712, "F": 0.3777, "G": 0.0705, "coded": {}, "params": {}},
+        "predicted_deg": 28.13, "predicted_sd_deg": 0.21, "interval_mean_deg": [27.72, 28.54],
+        "interval_new_run_deg": [27.05, 29.21], "level": 0.95, "noise_sd_deg": 0.5, "n_simulations": 12,
+        "budget": 12, "n_initial": 6, "n_sequential": 3, "n_verify": 3,
+        "verification": {"n": 3, "mean": 28.31, "std": 0.4, "measured": 28.14, "relative_errors_pct": [1, 1, 1],
+                         "mean_relative_error_pct": 1.37, "error_of_mean_pct": 0.3,
+                         "relative_error_of_mean_pct": 0.604, "run_ids": ["cal_10", "cal_11", "cal_12"],
+                         "angles_deg": [28.0, 28.2, 28.7]},
+        "reached": True, "rule": "within 1 %",
+        "consistent_set": {"criterion": "|mu - T| <= 1.960 * sqrt(s^2 + sd^2)", "share_of_region": 0.183,
+                           "extent": {"E": [0.214, 0.377], "F": [0.312, 0.449], "G": [0.041, 0.099]},
+                           "n_candidates": 4096, "sample": [], "sample_table": {}},
+        "history": [], "settings": {},
+    }
+
+
+def write_chain(results: Path) -> None:
+    """The chain's files the section reads: responses of the four stages, the optimum, the verification."""
+    n_ok = {"pb": 13, "steepest": 6, "bbd": 14, "verify": 3}
+    for stage, n in n_ok.items():
+        d = results / stage
+        d.mkdir(parents=True, exist_ok=True)
+        status = ["ok"] * n + (["failed"] if stage == "bbd" else [])
+        pd.DataFrame({"run_id": [f"{stage}_{i}" for i in range(len(status))], "status": status,
+                      "angle_height_deg": 28.0, "angle_profile_deg": 25.0, "wall_time_s": 100.0}
+                     ).to_csv(d / "responses.csv", index=False)
+    write_json(results / "bbd" / "decisions.json", {"optimum": {
+        "value": {"E": 0.262, "F": 0.381, "G": 0.079}, "automatic": True, "reason": "rule", "override": "--optimum",
+        "predicted": 28.14, "prediction_interval": [27.31, 28.97]}})
+    write_json(results / "verify" / "verify.json", {
+        "n": 3, "mean": 27.62, "std": 0.5, "measured": 28.14, "relative_errors_pct": [1.0, 2.0, 2.5],
+        "mean_relative_error_pct": 1.83, "error_of_mean_pct": 0.4, "relative_error_of_mean_pct": 1.848,
+        "t": -1.8, "df": 2, "t_test_p": 0.21, "significant": False, "alpha": 0.05,
+        "point": {"E": 0.262, "F": 0.381, "G": 0.079}, "predicted": 28.14, "prediction_interval": [27.31, 28.97]})
+
+
+def write_model_error(results: Path) -> None:
+    """A model-error summary.json with both variants and the gain."""
+    def variant(mean: float, source: str, settings: dict) -> dict:
+        return {"n": 3, "angles_deg": [mean - 0.5, mean, mean + 0.5], "mean_deg": mean, "sd_deg": 0.5,
+                "ci95_deg": [mean - 1.24, mean + 1.24], "error_deg": mean - 28.14,
+                "error_pct": 100 * (mean - 28.14) / 28.14, "source": source, "settings": settings,
+                "factors": {"mu_s_qq": 0.58}, "profile": "fast", "wall_time_s_median": 612.0}
+    write_json(results / "model_error" / "summary.json", {
+        "target_deg": 28.14,
+        "variants": {"measured": variant(35.02, "measured coefficients", {}),
+                     "extended": variant(29.40, "bench tests", {"grain_spheres": 12})},
+        "gain": {"abs_error_before_deg": 6.88, "abs_error_after_deg": 1.26, "abs_error_reduction_deg": 5.62,
+                 "mean_shift_deg": -5.62, "mean_shift_ci95_deg": [-6.73, -4.51], "welch_p": 0.00012}})
+
+
+# ---------------------------------------------------------------- speed
+
+def test_fidelity_tables_with_titles_and_largest_difference(tmp_path: Path) -> None:
+    write_fidelity(tmp_path)
+    text = "\n".join(report.speed_section(tmp_path))
+    assert "### `timestep`: time step (reduced heap, fast modulus)" in text  # title from benchmarks/fidelity.py
+    assert "### `modulus`: Young's modulus" in text
+    assert "| high | dt0.50 |  | 2 | 24.53 | 0.91 | 16.40 | -4.20 | 2.50 | 14 |" in text
+    assert "| low | dt0.20 | yes |" in text
+    # largest |diff| of timestep: -4.20 +- 2.50 at high -> CI -6.70 to -1.70, excludes 0
+    assert ("Largest |difference| to `dt0.20`: -4.20° (`dt0.50` at the high point), 95 % CI -6.70 to -1.70°: "
+            "the interval does not contain 0") in text
+    assert "No paired difference yet: `E390MPa` has no finished runs" in text
+    assert "not run yet: `.venv/bin/python benchmarks/bench_profiles.py" in text  # no profiles.json
+
+
+def test_fidelity_ci_containing_zero_and_single_pair(tmp_path: Path) -> None:
+    rows = [("timestep", "low", "dt0.20", 2, 13.0, 0.5, 3.0, 26.0, 0.0, 0.0),
+            ("timestep", "low", "dt0.35", 2, 12.0, 0.5, 3.0, 17.0, -1.0, 3.0),
+            ("feed_rate", "middle", "rate2000", 1, 27.0, float("nan"), 20.0, 500.0, 0.0, float("nan")),
+            ("feed_rate", "middle", "rate3000", 1, 27.4, float("nan"), 20.0, 400.0, 0.4, float("nan"))]
+    (tmp_path / "fidelity").mkdir()
+    pd.DataFrame(rows, columns=FIDELITY_COLUMNS).to_csv(tmp_path / "fidelity" / "fidelity.csv", index=False)
+    text = "\n".join(report.fidelity_section(tmp_path))
+    assert "-1.00° (`dt0.35` at the low point), 95 % CI -4.00 to +2.00°: the interval contains 0" in text
+    assert "+0.40° (`rate3000` at the middle point); no 95 % interval (fewer than two seed pairs)." in text
+
+
+@pytest.mark.parametrize("projected", [True, False])
+def test_profiles_table_with_ratio_and_projection(tmp_path: Path, projected: bool) -> None:
+    write_json(tmp_path / "speed" / "profiles.json", profiles(projected))
+    text = "\n".join(report.profiles_section(tmp_path))
+    assert "mu_s_qq = 0.26, mu_s_qp = 0.38" in text
+    assert "3 fast run(s)" in text
+    assert ("A paper-profile run costs 150 times the wall time of a fast one (90,000 s = 25 h against 600 s)."
+            in text)
+    if projected:
+        assert "| wall time [s] | 600 | 550–700 | 90,000 (projected) | 150 |" in text
+        assert "**projection**" in text
+        assert "simulated 0.42 s in 36,000 s (10 h)" in text
+        assert "55 times the fast runs" in text
+        assert "(range over the fast runs 80,000–99,000 s, 22.2–27.5 h)" in text
+        assert "| steps per second | 200 | 180–210 | – | – |" in text
+    else:
+        assert "| wall time [s] | 600 | 550–700 | 90,000 | 150 |" in text
+        assert "| steps per second | 200 | 180–210 | 4 | 0.02 |" in text
+        assert "projection" not in text
+        assert "1 finished run(s)" in text
+
+
+# ---------------------------------------------------------------- fewer runs
+
+def test_calibration_beside_the_chain_with_benchmark(tmp_path: Path) -> None:
+    write_json(tmp_path / "calibrate" / "calibration.json", calibration())
+    write_chain(tmp_path)
+    bench = tmp_path / "calibration_benchmark" / "fake_benchmark.md"
+    bench.parent.mkdir()
+    bench.write_text("# Sequential vs. chain\n\n| fake | method |\n|---|---|\n| paper | full chain |\n")
+    study = report.load_study(tmp_path)
+    text = "\n".join(report.calibration_section(tmp_path, study, read_factors()))
+    lines = text.splitlines()
+    row = {ln.split("|")[1].strip(): [c.strip() for c in ln.split("|")[2:-1]] for ln in lines
+           if ln.startswith("| ") and "|---" not in ln}
+    assert row["runs used (finished)"] == ["12 (6 initial, 3 sequential, 3 verification; budget 12)",
+                                           "36 (pb 13, steepest 6, bbd 14, verify 3)"]
+    assert row["chosen point"] == ["E = 0.2712, F = 0.3777, G = 0.0705", "E = 0.262, F = 0.381, G = 0.079"]
+    assert row["predicted angle"][0] == ("28.13° (95 % interval of the mean 27.72 to 28.54°, "
+                                         "of a new run 27.05 to 29.21°)")
+    assert row["predicted angle"][1] == "28.14° (prediction interval of a new run 27.31 to 28.97°)"
+    assert row["verification mean"] == ["28.31° (n = 3)", "27.62° (n = 3)"]
+    assert row["verification error [%] (of the mean)"] == ["0.60", "1.85"]
+    assert row["paper's average error [%] (mean of per-run errors)"] == ["1.37", "1.83"]
+    assert row["reached (mean within 1 % of the target)"] == ["yes", "no"]
+    # the consistent set's extent per factor
+    assert "covers 18.3 % of the region" in text
+    assert "| E | mu_s_qq | 0.2 to 0.4 | 0.2712 | 0.214 | 0.377 |" in text
+    # the benchmark included, its heading nested under the section
+    assert "### Sequential vs. chain" in lines
+    assert "| paper | full chain |" in text
+    assert "(calibration_benchmark/fake_benchmark.md)" in text
+    assert "not run yet" not in text
+
+
+def test_calibration_missing_says_not_run_yet(tmp_path: Path) -> None:
+    text = "\n".join(report.calibration_section(tmp_path, report.load_study(tmp_path), read_factors()))
+    assert "Sequential calibration: not run yet: `.venv/bin/python -m analysis calibrate --target 28.14 --out " in text
+    assert f"The full chain: not run yet: `./run_all.sh --results {tmp_path}`" in text
+    assert ("Many-seed comparison on analytic fakes: not run yet: `.venv/bin/python benchmarks/bench_calibrate.py"
+            in text)
+    assert "| runs used" not in text
+
+
+def test_chain_alone_is_tabulated(tmp_path: Path) -> None:
+    write_chain(tmp_path)
+    text = "\n".join(report.calibration_section(tmp_path, report.load_study(tmp_path), read_factors()))
+    assert "Sequential calibration: not run yet" in text
+    assert "|  | full chain |" in text
+    assert "36 (pb 13, steepest 6, bbd 14, verify 3)" in text
+
+
+def test_calibration_with_too_few_verification_runs(tmp_path: Path) -> None:
+    cal = calibration()
+    cal["verification"] = {"n": 1, "run_ids": ["cal_12"], "angles_deg": [28.0],
+                           "note": "fewer than 2 verification runs succeeded"}
+    cal["reached"] = False
+    write_json(tmp_path / "calibrate" / "calibration.json", cal)
+    text = "\n".join(report.calibration_section(tmp_path, report.load_study(tmp_path), read_factors()))
+    assert "| verification mean | fewer than 2 verification runs succeeded |" in text
+    assert "| reached (mean within 1 % of the target) | no |" in text
+
+
+# ---------------------------------------------------------------- model error
+
+def test_model_error_table_gain_and_included_files(tmp_path: Path) -> None:
+    write_model_error(tmp_path)
+    (tmp_path / "model_error" / "bench.md").write_text("## Bench tests\n\n| test | before | after |\n"
+                                                       "|---|---|---|\n| sliding qq | 0.31 | 0.58 |\n")
+    (tmp_path / "model_error" / "cause.md").write_text("The grains roll too easily.\n\n```\n# not a heading\n```\n")
+    text = "\n".join(report.model_error_section(tmp_path))
+    assert ("| measured | 3 | fast | 35.02 | 0.50 | 33.78 to 36.26° | 28.14 | +6.88 | +24.4 | 612 |") in text
+    assert ("| extended | 3 | fast | 29.40 | 0.50 | 28.16 to 30.64° | 28.14 | +1.26 | +4.5 | 612 |") in text
+    assert "- `extended`: bench tests; settings grain_spheres = 12; inputs mu_s_qq = 0.58." in text
+    assert "- `measured`: measured coefficients; settings those of the profile" in text
+    assert ("Gain of the extension: |error| 6.88° → 1.26° (reduction +5.62°); mean shift -5.62°, Welch 95 % CI "
+            "-6.73 to -4.51°, p = 0.00012; the interval excludes 0.") in text
+    assert "#### Bench tests" in text.splitlines()  # heading moved two levels down
+    assert "| sliding qq | 0.31 | 0.58 |" in text
+    assert "The grains roll too easily." in text
+    assert "# not a heading" in text.splitlines()  # code fences untouched
+
+
+def test_model_error_missing_says_not_run_yet(tmp_path: Path) -> None:
+    text = "\n".join(report.model_error_section(tmp_path))
+    assert "not run yet: `.venv/bin/python -m analysis model-error summary --results" in text
+    assert "not written yet" in text and "model_error/bench.md" in text and "model_error/cause.md" in text
+
+
+def test_model_error_one_variant_no_gain(tmp_path: Path) -> None:
+    write_model_error(tmp_path)
+    s = json.loads((tmp_path / "model_error" / "summary.json").read_text())
+    del s["variants"]["extended"], s["gain"]
+    s["variants"]["measured"].update(n=1, sd_deg=float("nan"), ci95_deg=[float("nan"), float("nan")])
+    (tmp_path / "model_error" / "summary.json").write_text(json.dumps(s))  # NaN as json.dumps writes it
+    text = "\n".join(report.model_error_section(tmp_path))
+    assert "| measured | 1 | fast | 35.02 | – | – | 28.14 |" in text
+    assert "Gain of the extension: needs both variants" in text
+
+
+# ---------------------------------------------------------------- the whole report
+
+SECTIONS = ("## Speed: the fast profile against the paper profile",
+            "## Fewer runs: sequential calibration against the full chain",
+            "## Model error: what the simulation gets wrong")
+
+
+def test_report_of_an_empty_results_folder(tmp_path: Path) -> None:
+    text = report.build_report(tmp_path)
+    positions = [text.index(h) for h in ("## Run costs", *SECTIONS)]
+    assert positions == sorted(positions)  # after "Run costs", in this order
+    assert text.count("not run yet: `") == 6  # fidelity, profiles, calibrate, chain, benchmark, model error
+
+
+def test_report_with_only_the_side_studies(tmp_path: Path) -> None:
+    write_fidelity(tmp_path)
+    write_json(tmp_path / "speed" / "profiles.json", profiles(True))
+    write_json(tmp_path / "calibrate" / "calibration.json", calibration())
+    write_model_error(tmp_path)
+    text = report.build_report(tmp_path)
+    speed, fewer, model = (text.split(h)[1] for h in SECTIONS)
+    assert "-4.20° (`dt0.50` at the high point)" in speed and "**projection**" in speed
+    assert "12 (6 initial, 3 sequential, 3 verification; budget 12)" in fewer
+    assert "The full chain: not run yet" in fewer
+    assert "mean shift -5.62°" in model
