@@ -9,7 +9,8 @@ runs the same parameter points with the same seeds (paired: a difference between
 groups is not seed noise of one of them):
 
 * ``modulus``: Young's modulus 390 (the paper's) / 100 / 20 / 5 / 2 MPa for quinoa, PLA
-  at 6.03 times it as in Table 1, at the paper's 0.20 T_R, on a *reduced heap* (20 mm
+  at 6.03 times it as in Table 1, and 2 MPa with the rolling springs of 390 MPa grains
+  (``E2MPa_kr390``: the elastic roll before the rolling cap grows as the grains soften), at the paper's 0.20 T_R, on a *reduced heap* (20 mm
   chassis, the paper's funnel and 50 mm drop: the impact that stresses the stiffness
   is kept, the heap holds ~200 grains instead of ~3,000) -- full-size heaps at 390 MPa
   cost hours each.
@@ -78,7 +79,8 @@ def modulus(e_quinoa: float) -> dict[str, float]:
 
 STUDIES: dict[str, Study] = {
     "modulus": Study("Young's modulus (reduced heap, 0.20 T_R)",
-                     {f"E{int(e / 1e6)}MPa": modulus(e) for e in (2e6, 5e6, 20e6, 100e6, 390e6)},
+                     {**{f"E{int(e / 1e6)}MPa": modulus(e) for e in (2e6, 5e6, 20e6, 100e6, 390e6)},
+                      "E2MPa_kr390": modulus(2e6) | {"rolling_young_quinoa": 390e6, "rolling_young_pla": 2350e6}},
                      "E390MPa", ("low", "high"), 2,
                      base=REDUCED | {"timestep_fraction": 0.20}),
     "timestep": Study("time step (reduced heap, fast modulus)",

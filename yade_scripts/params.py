@@ -91,6 +91,11 @@ SETTINGS: dict[str, Spec] = {
                                doc="window over which the heap's growth is judged", legacy=0.2),
     "rolling_stiffness_factor": Spec("1", 0.0, INF, lo_open=True,
                                      doc="k_r = factor * k_n * (mu_r R*)^2 (Ai et al. 2011)"),
+    "rolling_young_quinoa": Spec("Pa", 0.0, INF, legacy=0.0,
+                                 doc="quinoa modulus the rolling stiffness k_r is computed with "
+                                     "(0: young_quinoa); lets soft grains keep stiff grains' rolling springs"),
+    "rolling_young_pla": Spec("Pa", 0.0, INF, legacy=0.0,
+                              doc="PLA modulus the quinoa-PLA rolling stiffness is computed with (0: young_pla)"),
     "ke_threshold": Spec("1", 0.0, INF, lo_open=True,
                          doc="rest: kinetic energy per grain / (m g L) below this"),
     "rest_window_s": Spec("s", 0.0, INF, lo_open=True, doc="rest must hold this long"),
@@ -133,6 +138,8 @@ _PAPER: dict[str, Any] = {
     "full_heap_ratio": 0.05,           # n_grains is a cap: a full heap on 50 mm needs fewer
     "full_heap_window_s": 0.2,
     "rolling_stiffness_factor": 2.25,
+    "rolling_young_quinoa": 0.0,
+    "rolling_young_pla": 0.0,
     "ke_threshold": 1e-4,
     "rest_window_s": 0.05,
     "max_time_s": 12.0,

@@ -137,8 +137,12 @@ class Model:
         self.dt = p["timestep_fraction"] * self.dt_rayleigh
         self.grain_volume = template_volume(self.template)
         self.grain_mass = self.grain_volume * p["density_quinoa"]
-        e_qq = effective_modulus(p["young_quinoa"], p["poisson_quinoa"], p["young_quinoa"], p["poisson_quinoa"])
-        e_qp = effective_modulus(p["young_quinoa"], p["poisson_quinoa"], p["young_pla"], p["poisson_pla"])
+        # k_r may come from other moduli than the contacts' (rolling_young_*): a softened grain
+        # keeps the rolling spring, hence the elastic roll before the cap, of the stiff one.
+        eq = p["rolling_young_quinoa"] or p["young_quinoa"]
+        ep = p["rolling_young_pla"] or p["young_pla"]
+        e_qq = effective_modulus(eq, p["poisson_quinoa"], eq, p["poisson_quinoa"])
+        e_qp = effective_modulus(eq, p["poisson_quinoa"], ep, p["poisson_pla"])
         # Characteristic load for k_r: the weight of about ten grains (a heap a few grains deep).
         force = 10.0 * self.grain_mass * GRAVITY
         # mu_r = 0 means no rolling moment: k_r = 0.  (A cap of 0 is no cap in YADE's Mindlin
