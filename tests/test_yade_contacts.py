@@ -5,10 +5,13 @@ and time step (0.20 T_R); each scene is one or two bodies and takes seconds.
 """
 from __future__ import annotations
 
+import json
 import math
+import subprocess
 
 import pytest
 
+from analysis.paths import YADE_PYTHON, YADE_SCRIPTS
 from tests.yaderun import check
 
 pytestmark = pytest.mark.yade
@@ -66,3 +69,21 @@ def test_each_pair_gets_its_own_coefficients() -> None:
         assert c["max_bend"] == pytest.approx(inp["mu_r_qp"] * r)
     # Restitution 0.3 vs 0.6: more damping in quinoa-quinoa contacts.
     assert res["qq"][0]["betan"] > 1.5 * res["qp"][0]["betan"]
+
+
+@pytest.mark.yade
+def test_rolling_springs_from_other_moduli_equal_those_of_the_stiff_grains() -> None:
+    # kr = 2.25 k_n (mu_r R*)^2 with k_n of the rolling moduli: a 2 MPa grain given the
+    # 390 MPa rolling moduli has the 390 MPa grain's springs, and its own are softer
+    # by (E*_2 / E*_390)^(2/3) (Hertz k_n at a fixed load).
+    code = (
+        "import sys, json; sys.path.insert(0, sys.argv[1]); import params as P, quinoa as Q\n"
+        "m = dict(P.TABLE2_MIDDLE)\n"
+        "k = lambda **o: (lambda M: (M.kr_qq, M.kr_qp))(Q.Model(P.resolve(dict(m, **o))))\n"
+        "print(json.dumps([k(), k(young_quinoa=2e6, young_pla=12e6),\n"
+        "                  k(young_quinoa=2e6, young_pla=12e6, rolling_young_quinoa=390e6, rolling_young_pla=2350e6)]))\n")
+    cp = subprocess.run([str(YADE_PYTHON), "-c", code, str(YADE_SCRIPTS)], capture_output=True, text=True, timeout=300)
+    assert cp.returncode == 0, cp.stderr[-2000:]
+    stiff, soft, soft_kr = json.loads(cp.stdout.strip().splitlines()[-1])
+    assert soft_kr == pytest.approx(stiff, rel=1e-12)
+    assert soft[0] / stiff[0] == pytest.approx((2e6 / 390e6) ** (2.0 / 3.0), rel=1e-9)
