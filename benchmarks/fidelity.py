@@ -168,7 +168,28 @@ def compare(runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def markdown(table: pd.DataFrame) -> str:
+def modulus_trend(runs: pd.DataFrame) -> dict[str, float] | None:
+    """Least-squares slope of the angle on log10(E / 390 MPa), one intercept per point.
+
+    Uses the plain ``E<n>MPa`` groups of the ``modulus`` study (every seed a replicate);
+    ``None`` until two moduli have finished runs.  Keys: ``slope_deg_per_decade``,
+    ``se``, ``p_value`` (t test of slope 0), ``resid_sd_deg``, ``n``.
+    """
+    import statsmodels.api as sm
+
+    m = runs[(runs["study"] == "modulus") & (runs["status"] == "ok")
+             & runs["group"].str.fullmatch(r"E\d+MPa")].copy()
+    if m.empty or m["group"].nunique() < 2:
+        return None
+    log_e = np.log10(m["group"].str.extract(r"E(\d+)MPa")[0].astype(float) / 390.0)
+    x = pd.get_dummies(m["point"], dtype=float)
+    x["log10_E"] = log_e.to_numpy()
+    fit = sm.OLS(m["angle_height_deg"].to_numpy(float), x).fit()
+    return {"slope_deg_per_decade": float(fit.params["log10_E"]), "se": float(fit.bse["log10_E"]),
+            "p_value": float(fit.pvalues["log10_E"]), "resid_sd_deg": float(np.sqrt(fit.scale)), "n": int(len(m))}
+
+
+def markdown(table: pd.DataFrame, trend: dict[str, float] | None = None) -> str:
     """The comparison as a Markdown table per study."""
     lines = ["# Fidelity of the `fast` profile", "",
              "Written by `benchmarks/fidelity.py` from the runs under this folder. Angle: Eq. (1) "
@@ -184,6 +205,10 @@ def markdown(table: pd.DataFrame) -> str:
                          f"{r.profile_mean_deg:.2f} | {r.diff_deg:+.2f} | ±{r.diff_ci95_deg:.2f} | "
                          f"{r.wall_median_s:.0f} |")
         lines.append("")
+        if study == "modulus" and trend is not None:
+            lines += [f"Trend over the plain moduli ({trend['n']} runs, one intercept per point): the angle "
+                      f"changes by {trend['slope_deg_per_decade']:+.2f} ± {trend['se']:.2f} deg per decade of E "
+                      f"(p = {trend['p_value']:.3f}); residual sd {trend['resid_sd_deg']:.2f} deg.", ""]
     return "\n".join(lines)
 
 
@@ -207,8 +232,9 @@ def main(argv: list[str] | None = None) -> int:
     all_runs.to_csv(args.out / "fidelity_runs.csv", index=False)
     table = compare(all_runs)
     table.to_csv(args.out / "fidelity.csv", index=False)
-    (args.out / "fidelity.md").write_text(markdown(table), encoding="utf-8")
-    print(markdown(table))
+    text = markdown(table, modulus_trend(all_runs))
+    (args.out / "fidelity.md").write_text(text, encoding="utf-8")
+    print(text)
     return 0
 
 
