@@ -1,0 +1,114 @@
+"""The settled-bed benchmark (``benchmarks/bench_settled_bed.py``): its pure-Python parts.
+
+No simulation runs here (the YADE and LIGGGHTS runs are the benchmark itself): the
+lattice fits the cylinder without overlaps, the LIGGGHTS input carries the study's
+coefficients, the log parser reads LIGGGHTS 3.8's timing lines, and a missing
+LIGGGHTS executable is skipped with a message instead of failing.
+"""
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "benchmarks" / "bench_settled_bed.py"
+
+
+def load():
+    spec = importlib.util.spec_from_file_location("bench_settled_bed", SCRIPT)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # dataclasses look their module up
+    spec.loader.exec_module(mod)
+    return mod
+
+
+B = load()
+
+# LIGGGHTS 3.8.0 (Debian bookworm) output of one timed run, shortened.
+LOG = """BENCH_INSERTED 1800
+BENCH_SETTLED below=2 ken=6.1e-05 step=54601
+BENCH_TIMED 0
+Loop time of 0.262363 on 1 procs for 500 steps with 1800 atoms, finish time Sat Dec 12 10:29:14 2026
+
+
+Pair  time (%) = 0.0257317 (9.80767)
+Neigh time (%) = 0 (0)
+Comm  time (%) = 3.4013e-05 (0.0129641)
+Outpt time (%) = 0.00887543 (3.38288)
+Other time (%) = 0.227722 (86.7965)
+BENCH_TIMED 1
+Loop time of 0.25 on 1 procs for 500 steps with 1800 atoms, finish time Sat Dec 12 10:29:15 2026
+Pair  time (%) = 0.025 (10.0)
+Other time (%) = 0.225 (90.0)
+BENCH_END ken=7.0e-05
+"""
+
+
+def test_parse_log_reads_timed_runs_and_split():
+    log = B.parse_liggghts_log(LOG)
+    assert log["timed"] == [(0.262363, 500, 1800), (0.25, 500, 1800)]
+    assert log["split_pct"] == {"Pair": 10.0, "Other": 90.0}
+    assert log["inserted_atoms"] == 1800
+    assert "below=2" in log["settled_line"]
+
+
+@pytest.mark.parametrize("grains", [300, 3000])
+def test_lattice_fits_cylinder_without_overlap(grains):
+    case = B.Case(grains=grains)
+    p = B_params(case)
+    geo = B.geometry(case, p)
+    pts = B.lattice_points(case, geo)
+    assert len(pts) == grains
+    # bounding spheres inside the 48-gon and above the floor
+    r_in = geo["R"] * math.cos(math.pi / 48)
+    assert all(math.hypot(x, y) + geo["rb"] < r_in and z - geo["rb"] > 0 for x, y, z in pts)
+    assert max(z for _, _, z in pts) + geo["rb"] < geo["wall_height"]
+    # neighbours in one layer are more than a bounding diameter apart
+    layer0 = sorted(pt for pt in pts if pt[2] == pts[0][2])
+    dmin = min(math.dist(a, b) for a, b in zip(layer0, layer0[1:]))
+    assert dmin > 2 * geo["rb"]
+
+
+def B_params(case):
+    sys.path.insert(0, str(ROOT / "yade_scripts"))
+    import params
+
+    return params.resolve(B.study_params(case))
+
+
+def test_liggghts_input_carries_study_coefficients():
+    case = B.Case(grains=300, steps=123, repeats=2)
+    p = B_params(case)
+    tpl = [((0.1e-3 * k, 0.0, 0.0), 0.55e-3) for k in range(6)]
+    text = B.liggghts_input(case, p, B.geometry(case, p), tpl, 1.7e-6)
+    assert "pair_style gran model hertz tangential history rolling_friction cdt" in text
+    assert "coefficientRestitution peratomtypepair 2 0.38 0.5 0.5 0.5" in text
+    assert "coefficientFriction peratomtypepair 2 0.47 0.49 0.49 0.49" in text
+    assert "coefficientRollingFriction peratomtypepair 2 0.12 0.11 0.11 0.11" in text
+    assert "youngsModulus peratomtype 2.000000e+07 1.200000e+08" in text
+    assert "timestep 3.930000e-06" in text
+    assert text.count("run 123") == 2 and text.count("BENCH_TIMED") == 2
+    seed = int(text.split("insert/pack seed ")[1].split()[0])
+    assert seed > 10000 and all(seed % d for d in range(2, math.isqrt(seed) + 1))
+
+
+def test_missing_liggghts_is_skipped(tmp_path):
+    cp = subprocess.run([sys.executable, str(SCRIPT), "--codes", "liggghts", "--liggghts", "/nonexistent/liggghts",
+                         "--grains", "10", "--out", str(tmp_path), "--json"], capture_output=True, text=True)
+    assert cp.returncode == 0, cp.stderr
+    rep = json.loads(cp.stdout[cp.stdout.index("{"):])
+    assert "not found" in rep["codes"][0]["skipped"]
+    assert rep["ratio_yade_over_liggghts_per_step"] is None
+    saved = json.loads((tmp_path / "settled_bed_10.json").read_text())
+    assert saved["machine"]["nproc"] >= 1 and saved["command"]
+
+
+def test_help():
+    cp = subprocess.run([sys.executable, str(SCRIPT), "--help"], capture_output=True, text=True)
+    assert cp.returncode == 0 and "--grains" in cp.stdout and "LIGGGHTS" in cp.stdout
