@@ -18,9 +18,10 @@ are those of a repose run.  Walls: ``quinoa.disc_facet`` (floor) and
 ``quinoa.cone_facets`` with equal radii (the cylinder, 48 segments, bands of about
 2 mm).  Grains are placed with random orientations on a loose square lattice (spacing
 just over the grain's bounding diameter), fall and settle with Newton damping 0.4
-until the kinetic energy per grain is below ``--settle-ke`` x m g L (the study's
-rest criterion) at two checks 1,000 steps apart, at most ``--settle-max`` simulated
-seconds; every 5,000 steps, if the energy did not halve and the grains have landed,
+at ``--settle-dt-factor`` x ``--dt`` (default 2: 0.40 T_R at 20 MPa; only the bed's
+state depends on it, the warm-up and timed runs use ``--dt``) until the kinetic energy
+per grain is below ``--settle-ke`` x m g L (the study's rest criterion) at two checks
+1,000 steps apart, at most ``--settle-max`` simulated seconds; every 5,000 steps, if the energy did not halve and the grains have landed,
 all velocities are set to zero (Newton damping acts on forces: grains wobbling on
 their rim like Euler's disk, seen in a sparse 300-grain layer, keep their energy).
 The clumps' final state is cached (``--cache``) and a later call rebuilds the bed
@@ -39,10 +40,13 @@ restitution, friction and rolling coefficients per type pair, the same cylinder 
 STL meshes (``fix mesh/surface`` + ``wall/gran``; floor: a square of two triangles),
 neighbour skin ``--skin`` x r (default 0.2 r: the pair margin of YADE's verletDist of
 0.1 r on each box).  Clumps are inserted with ``insert/pack`` into the cylinder, settle
-until the same kinetic-energy criterion (``compute ke/multisphere``), then the same
-warm-up and repeats; wall steps/s from LIGGGHTS' "Loop time" lines, CPU time from
-``/proc/<pid>/stat`` read by a ``shell`` command before and after each timed run.
-Serial run (no mpirun), ``OMP_NUM_THREADS=1``.
+(no damping; the same settling time step) until the same kinetic-energy criterion
+(``compute ke/multisphere``), then the same warm-up and repeats at ``--dt``; wall
+steps/s from LIGGGHTS' "Loop time" lines, CPU time from ``/proc/<pid>/task/*/schedstat``
+(ns; ``/proc/<pid>/stat`` ticks as a fall-back) read by a ``shell`` command before and
+after each timed run.  Serial run (no mpirun), ``OMP_NUM_THREADS=1``.  The workers and
+LIGGGHTS run in the work folder (``--workdir``, default a new temp folder), never in
+the current directory.
 
 Prints a table (or ``--json``) per code: grains, steps timed, median steps/s, wall per
 step, the same on CPU time, and the YADE/LIGGGHTS per-step ratios (> 1: YADE is
@@ -108,6 +112,13 @@ class Case:
     settle_max_s : float
         Give up settling after this simulated time [s] (the bed is then timed as it is
         and the JSON says ``settled: false``).
+    settle_dt_factor : float
+        Time step while settling, as a multiple of ``dt`` (2: 0.40 T_R at 20 MPa; only
+        the warm-up and timed runs use ``dt``).  The study's own evidence (README,
+        "Time step") is that 0.35 T_R already changed a heap and 0.50 T_R blew one
+        apart, so 2 is the most this should be: a settling that blows up raises, one
+        that does not reach the criterion is reported ``settled: false``; use 1 to
+        settle at ``dt``.
     skin : float
         LIGGGHTS neighbour skin as a multiple of the member sphere radius.
     """
@@ -123,6 +134,7 @@ class Case:
     seed: int = 1
     settle_ke: float = 1e-4
     settle_max_s: float = 0.3
+    settle_dt_factor: float = 2.0
     skin: float = 0.2
 
 
@@ -264,7 +276,8 @@ def yade_worker(case: Case, cache: Path | None, timing: bool, out: Path) -> int:
         return float(utils.kineticEnergy()) / scale
 
     key_src = json.dumps({"v": CACHE_VERSION, "p": p, "geo": geo, "dt": case.dt, "ke": case.settle_ke,
-                          "max": case.settle_max_s, "yade": Q.YADE_VERSION}, sort_keys=True)
+                          "max": case.settle_max_s, "dtf": case.settle_dt_factor, "yade": Q.YADE_VERSION},
+                         sort_keys=True)
     key = hashlib.sha256(key_src.encode()).hexdigest()[:16]
     cache_file = cache / f"yade_bed_{case.grains}_{key}.npz" if cache is not None else None
     info: dict[str, Any] = {"cache_file": str(cache_file) if cache_file else None}
@@ -296,6 +309,7 @@ def yade_worker(case: Case, cache: Path | None, timing: bool, out: Path) -> int:
         normal (YADE's twisting stiffness is 0 here) or rolling freely keeps its energy.
         """
         newton.damping = 0.4
+        O.dt = case.dt * case.settle_dt_factor
         chunk = 1000
         t0, w0, i0 = O.time, time.perf_counter(), O.iter
         below, chunks, quenches = 0, 0, 0
@@ -323,6 +337,7 @@ def yade_worker(case: Case, cache: Path | None, timing: bool, out: Path) -> int:
                     O.bodies[c].state.angVel = zero
                 quenches += 1
         newton.damping = 0.0
+        O.dt = case.dt
         return {"settled": below >= 2, "steps": O.iter - i0, "simulated_s": O.time - t0,
                 "wall_s": time.perf_counter() - w0, "ke_norm": ke, "quenches": quenches,
                 "fastest_after": top_movers()}
@@ -449,7 +464,8 @@ def yade_template(case: Case, workdir: Path) -> dict[str, Any]:
     out = workdir / "template.json"
     cmd = [str(YADE_PYTHON), str(Path(__file__).resolve()), "--worker", "template", "--worker-out", str(out),
            "--case-json", json.dumps(asdict(case))]
-    cp = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
+    cp = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"),
+                        cwd=workdir)
     if cp.returncode != 0 or not out.exists():
         return {"error": f"could not read quinoa.grain_template through {YADE_PYTHON}: "
                          f"{(cp.stdout + cp.stderr)[-800:]}"}
@@ -489,7 +505,7 @@ def run_yade(case: Case, cache: Path | None, timing: bool, workdir: Path) -> dic
     env = dict(os.environ, OMP_NUM_THREADS="1")
     t = time.perf_counter()
     with open(workdir / "yade.log", "w") as log:
-        cp = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
+        cp = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, cwd=workdir)
     if cp.returncode != 0 or not out.exists():
         tail = (workdir / "yade.log").read_text(errors="replace")[-1500:]
         return {"code": "yade", "error": f"worker exited with {cp.returncode}: {tail}"}
@@ -567,8 +583,9 @@ def liggghts_input(case: Case, p: dict[str, Any], geo: dict[str, float],
     half = R + 2e-3
     scale = case.grains * grain_mass * 9.81 * p["grain_length"]
     chunk = 1000
-    max_chunks = max(1, math.ceil(case.settle_max_s / case.dt / chunk))
-    min_chunks = max(1, math.ceil(0.02 / case.dt / chunk))
+    dt_settle = case.dt * case.settle_dt_factor
+    max_chunks = max(1, math.ceil(case.settle_max_s / dt_settle / chunk))
+    min_chunks = max(1, math.ceil(0.02 / dt_settle / chunk))
     e_qq, e_qp = p["restitution_qq"], p["restitution_qp"]
     f_qq, f_qp = p["mu_s_qq"], p["mu_s_qp"]
     r_qq, r_qp = p["mu_r_qq"], p["mu_r_qp"]
@@ -592,7 +609,7 @@ fix m4 all property/global coefficientFriction peratomtypepair 2 {f_qq} {f_qp} {
 fix m5 all property/global coefficientRollingFriction peratomtypepair 2 {r_qq} {r_qp} {r_qp} {r_qp}
 pair_style gran {model}
 pair_coeff * *
-timestep {case.dt:.6e}
+timestep {dt_settle:.6e}
 fix gravi all gravity 9.81 vector 0.0 0.0 -1.0
 fix floor all mesh/surface file floor.stl type 2
 fix side all mesh/surface file side.stl type 2
@@ -620,6 +637,7 @@ next n
 jump SELF settle
 label settled
 print "BENCH_SETTLED below=${{below}} ken=${{ken}} step=$(step)"
+timestep {case.dt:.6e}
 thermo {10 * max(case.steps, case.warmup, 1)}
 run {case.warmup}
 """
@@ -635,29 +653,39 @@ SECTION_RE = re.compile(r"^(Pair|Bond|Neigh|Comm|Outpt|Output|Modify|Other|Kspac
                         r"([0-9.eE+-]+)(?:\s*\(([0-9.eE+-]+)\))?(?:.*\|\s*([0-9.eE+-]+)\s*$)?")
 
 
-# Appends "<label> <k> <utime+stime ticks>" of the nearest ancestor called liggghts to cpu.txt
-# (LIGGGHTS' "Loop time" is wall time; CPU time is robust to other jobs on the machine).
+# Appends "<label> <k> <utime+stime ticks> <on-CPU ns>" of the nearest ancestor called
+# liggghts to cpu.txt (LIGGGHTS' "Loop time" is wall time; CPU time is robust to other
+# jobs on the machine).  The ns are the sum of /proc/<pid>/task/*/schedstat (first
+# field): the ticks of /proc/<pid>/stat are 10 ms, too coarse for short runs.
 CPU_SH = """p=$$
 while [ "$p" -gt 1 ]; do
   if [ "$(cat /proc/$p/comm)" = liggghts ]; then
-    echo "$1 $2 $(awk '{print $14 + $15}' /proc/$p/stat)" >> cpu.txt; exit 0
+    ns=$(cat /proc/$p/task/*/schedstat 2>/dev/null | awk '{s += $1} END {if (NR) printf "%.0f", s; else print "nan"}')
+    echo "$1 $2 $(awk '{print $14 + $15}' /proc/$p/stat) $ns" >> cpu.txt; exit 0
   fi
   p=$(awk '{print $4}' /proc/$p/stat)
 done
-echo "$1 $2 nan" >> cpu.txt
+echo "$1 $2 nan nan" >> cpu.txt
 """
 
 
 def read_cpu_ticks(path: Path, repeats: int) -> list[float] | None:
-    """CPU seconds of each timed LIGGGHTS run from ``cpu.txt`` (None if unreadable)."""
+    """CPU seconds of each timed LIGGGHTS run from ``cpu.txt``.
+
+    From the schedstat nanoseconds where every row has them, else from the clock ticks;
+    None if unreadable or if a run took no measurable CPU time (a median of zero would
+    divide by zero).
+    """
     try:
         rows = [ln.split() for ln in path.read_text().splitlines() if ln.strip()]
         tick = os.sysconf("SC_CLK_TCK")
-        val = {(r[0], int(r[1])): float(r[2]) for r in rows}
-        out = [(val[("after", k)] - val[("before", k)]) / tick for k in range(repeats)]
+        ns_ok = all(len(r) >= 4 and math.isfinite(float(r[3])) for r in rows)
+        col, unit = (3, 1e9) if ns_ok else (2, float(tick))
+        val = {(r[0], int(r[1])): float(r[col]) for r in rows}
+        out = [(val[("after", k)] - val[("before", k)]) / unit for k in range(repeats)]
     except (OSError, KeyError, ValueError, IndexError):
         return None
-    return out if all(math.isfinite(x) for x in out) else None
+    return out if all(math.isfinite(x) and x > 0 for x in out) else None
 
 
 def parse_liggghts_log(text: str) -> dict[str, Any]:
@@ -814,7 +842,7 @@ def table(report: dict[str, Any]) -> str:
             f"{'CPU steps/s':>12s} {'CPU ms/step':>12s}  notes"]
     for res in report["codes"]:
         if "median_steps_per_s" in res:
-            note = "" if res.get("settle", {}).get("settled", True) else "NOT settled"
+            note = "" if res.get("settle", {}).get("settled", True) else "NOT settled; "
             share = res.get("engine_share_pct") or res.get("split_pct") or {}
             top = ", ".join(f"{k} {v:.0f} %" for k, v in share.items() if not k.startswith("(") and v >= 1.0)
             cps = res.get("median_cpu_steps_per_s")
@@ -852,6 +880,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="settled when KE per grain < this x m g L (default %(default)s)")
     ap.add_argument("--settle-max", type=float, default=d.settle_max_s,
                     help="simulated seconds of settling at most (default %(default)s)")
+    ap.add_argument("--settle-dt-factor", type=float, default=d.settle_dt_factor,
+                    help="time step while settling / --dt (default %(default)s)")
     ap.add_argument("--skin", type=float, default=d.skin,
                     help="LIGGGHTS neighbour skin / member radius (default %(default)s)")
     ap.add_argument("--codes", default="yade,liggghts", help="comma list of yade, liggghts (default %(default)s)")
@@ -898,9 +928,16 @@ def main(argv: list[str] | None = None) -> int:
             ap.error(f"--{name} must be at least 1")
     case = Case(grains=a.grains, diameter=a.diameter, young_quinoa=a.young_quinoa, young_pla=a.young_pla,
                 dt=a.dt, steps=a.steps, repeats=a.repeats, warmup=max(a.warmup, 0), seed=a.seed,
-                settle_ke=a.settle_ke, settle_max_s=a.settle_max, skin=a.skin)
-    workdir = a.workdir or Path(tempfile.mkdtemp(prefix="bench_settled_bed_"))
+                settle_ke=a.settle_ke, settle_max_s=a.settle_max, settle_dt_factor=a.settle_dt_factor,
+                skin=a.skin)
+    if a.settle_dt_factor <= 0:
+        ap.error("--settle-dt-factor must be positive")
+    # Absolute paths: the workers and LIGGGHTS run in the work folder, never in the
+    # caller's current directory (LIGGGHTS writes log files where it runs).
+    workdir = (a.workdir or Path(tempfile.mkdtemp(prefix="bench_settled_bed_"))).resolve()
     workdir.mkdir(parents=True, exist_ok=True)
+    cache = None if a.no_cache else a.cache.resolve()
+    out_dir = None if str(a.out) == "-" else a.out.resolve()
     report: dict[str, Any] = {
         "benchmark": "settled bed (issue 6)", "command": [sys.executable, *sys.argv],
         "utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "git_commit": git_commit(),
@@ -910,9 +947,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"[bench_settled_bed] {code}: {case.grains} grains, {case.repeats} x {case.steps} steps ...",
               file=sys.stderr, flush=True)
         if code == "yade":
-            res = run_yade(case, None if a.no_cache else a.cache, not a.no_timing, workdir)
+            res = run_yade(case, cache, not a.no_timing, workdir)
         else:
-            res = run_liggghts(case, shutil.which(a.liggghts or "liggghts"), workdir)
+            exe = shutil.which(a.liggghts or "liggghts")
+            # absolute: LIGGGHTS runs in the work folder, where a relative path means nothing
+            res = run_liggghts(case, os.path.abspath(exe) if exe else None, workdir)
             if a.liggghts and "skipped" in res:
                 res["skipped"] = f"--liggghts {a.liggghts}: not found or not executable"
 
@@ -929,9 +968,9 @@ def main(argv: list[str] | None = None) -> int:
         by["yade"]["cpu_per_step_ms"] / by["liggghts"]["cpu_per_step_ms"]
         if both and by["yade"].get("cpu_per_step_ms") and by["liggghts"].get("cpu_per_step_ms") else None)
     report["load_average_after"] = list(os.getloadavg())
-    if str(a.out) != "-":
-        a.out.mkdir(parents=True, exist_ok=True)
-        path = a.out / f"settled_bed_{case.grains}.json"
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        path = out_dir / f"settled_bed_{case.grains}.json"
         tmp = path.with_suffix(".tmp")
         tmp.write_text(json.dumps(report, indent=1))
         os.replace(tmp, path)
