@@ -4,6 +4,9 @@
 [--workers N] [--timeout S] [--set KEY=VALUE ...]`` runs the repose test at one point, K
 seeds, through the study driver (resumable, ``DIR/model_error/<variant>/``).
 ``python -m analysis model-error summary [--results DIR] [--json]`` compares the variants.
+``python -m analysis model-error derive [--spheres N] [--profile NAME] [--workers K]`` derives
+the extension's inputs from the virtual bench tests (``analysis/extension.py``) and
+writes ``DIR/model_error/extension.json``.
 
 Variants:
 
@@ -14,7 +17,7 @@ Variants:
 * ``extended``: the extended model of ``DIR/model_error/extension.json`` -- an object
   with ``settings`` (params.py settings, e.g. ``{"grain_spheres": 12}``), ``factors``
   (the eight inputs A-H by parameter name, derived from the measurements by the virtual
-  bench tests) and ``source`` (how they were derived).  The measured angle is not used
+  bench tests: ``model-error derive``) and ``source`` (how they were derived).  The measured angle is not used
   to build it: it is the held-out datum on which the gain is judged.
 
 Summary (``DIR/model_error/summary.json``): per variant the angles [deg] (Eq. 1), their
@@ -34,7 +37,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from analysis import designs, driver
+from analysis import designs, driver, extension
 from analysis.errors import InputError
 from analysis.measured import load_measured, lookup
 from analysis.paths import FACTORS_CSV, MEASURED_CSV, RESULTS
@@ -165,7 +168,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     driver.add_run_options(run)
     summary = sub.add_parser("summary", help="compare the variants with the measured angle")
     summary.add_argument("--json", action="store_true")
-    for p in (run, summary):
+    derive = sub.add_parser("derive", help="derive the extension's inputs from the virtual bench tests")
+    derive.add_argument("--spheres", type=int, default=12,
+                        help="member spheres of the extended grain, even, 6-64 (default %(default)s)")
+    derive.add_argument("--profile", choices=("tiny", "fast", "paper"), default="tiny",
+                        help="profile of the bench runs (default %(default)s: the moduli of BENCH_TESTS.md)")
+    derive.add_argument("--workers", type=int, default=1, help="bench runs at a time (default %(default)s)")
+    for p in (run, summary, derive):
         p.add_argument("--results", type=Path, default=RESULTS, help="study folder (default %(default)s)")
         p.add_argument("--measured", type=Path, default=MEASURED_CSV, help="measured data (default %(default)s)")
 
@@ -176,6 +185,8 @@ def main(args: argparse.Namespace) -> int:
         if args.seeds < 2:
             raise InputError(f"--seeds: {args.seeds}; need at least 2 to show the run-to-run spread")
         return run_variant(args.variant, args)
+    if args.action == "derive":
+        return extension.main(args, measured_factors(args.measured))
     target = lookup(load_measured(args.measured), "repose_angle")
     s = summarize(args.results, target)
     path = folder(args.results) / "summary.json"

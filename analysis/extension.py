@@ -1,0 +1,238 @@
+"""Inputs of the extended model, derived from the measurements through the virtual bench tests.
+
+``python -m analysis model-error derive [--spheres N] [--results DIR] [--measured M.csv]
+[--profile NAME] [--workers K]`` runs the bench tests of ``yade_scripts/bench_tests.py``
+on a grain of N member spheres at two or three input levels of each coefficient,
+fits the coefficient the model shows when measured the lab's way against its input
+(a straight line), and inverts it at the measured value: the input that makes the
+model's bench test give what the lab measured.  Writes
+``DIR/model_error/extension.json`` (``settings``, ``factors``, ``source``,
+``derivation``), the file that ``model-error run extended`` reads.  The measured
+repose angle is not used: it stays the held-out datum on which the gain is judged.
+
+Per coefficient (the reasons are in ``yade_scripts/BENCH_TESTS.md``):
+
+* rolling friction, quinoa-PLA: the inclined-plane rolling test on PLA (grain on its
+  rim, random spin), inverted at the measured 0.124;
+* rolling friction, quinoa-quinoa: the same flat-surface relation, inverted at the
+  measured 0.141 -- the glued-grain plate of the model is a layer of pockets that no
+  rolling coefficient frees a grain from, so it cannot be inverted; the rolling arm is
+  the member radius in both pairs (``quinoa.Model``), so the rim's share transfers;
+* restitution, both pairs: the drop test, e = sqrt(h/H) over random orientations,
+  inverted at the measured 0.455 and 0.347;
+* static friction: the measured values as they are -- the sliding test on PLA returns
+  its input, and glued-plate sliding is pocket geometry (no inversion possible);
+* Poisson's ratios: Table 2's middle levels (not measured).
+
+Bench runs are files ``DIR/model_error/derive/n<N>/<name>.json`` (bench_tests.py's JSON);
+a finished file whose inputs match is reused, so a killed derivation resumes.  An
+inverted input outside what ``params.py`` allows is clamped to the nearest allowed
+value and flagged ``clamped``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from analysis.errors import InputError
+from analysis.measured import load_measured, lookup
+from analysis.paths import YADE_PYTHON, YADE_SCRIPTS
+
+BENCH_SCRIPT = YADE_SCRIPTS / "bench_tests.py"
+# Allowed input ranges of yade_scripts/params.py for the inverted coefficients.
+ALLOWED = {"restitution": (0.01, 0.99), "rolling": (0.0, 1.0)}
+
+
+@dataclass(frozen=True)
+class Job:
+    """One bench test at one input level."""
+
+    name: str
+    test: str          # sliding | rolling | drop
+    pair: str          # qq | qp
+    input_name: str    # the params.py key that is varied
+    value: float
+    repeats: int
+
+
+@dataclass(frozen=True)
+class Inversion:
+    """Which bench relation sets which input, at which measured value."""
+
+    input_name: str
+    test: str
+    pair: str
+    quantity: str      # measured.csv quantity
+    measured_pair: str  # measured.csv pair
+    levels: tuple[float, ...]
+    kind: str          # key of ALLOWED
+    note: str
+
+
+INVERSIONS = (
+    Inversion("mu_r_qp", "rolling", "qp", "rolling_friction", "quinoa-PLA", (0.03, 0.10, 0.19), "rolling",
+              "inclined-plane rolling on PLA, grain on its rim, random spin"),
+    Inversion("mu_r_qq", "rolling", "qp", "rolling_friction", "quinoa-quinoa", (0.03, 0.10, 0.19), "rolling",
+              "the flat-surface rolling relation (as on PLA) inverted at the quinoa-quinoa measurement: "
+              "the model's glued-grain plate is a layer of pockets that no rolling coefficient frees a grain from"),
+    Inversion("restitution_qp", "drop", "qp", "restitution", "quinoa-PLA", (0.455, 0.65), "restitution",
+              "drop on PLA, e = sqrt(h/H), random orientations"),
+    Inversion("restitution_qq", "drop", "qq", "restitution", "quinoa-quinoa", (0.347, 0.65), "restitution",
+              "drop on a glued-grain plate, e = sqrt(h/H), random orientations"),
+)
+REPEATS = {"rolling": 4, "drop": 10}
+
+
+def jobs(inversions: tuple[Inversion, ...] = INVERSIONS) -> list[Job]:
+    """The bench runs the inversions need (shared relations are run once)."""
+    out: dict[str, Job] = {}
+    for inv in inversions:
+        varied = inv.input_name if inv.test == "drop" else f"mu_r_{inv.pair}"
+        for v in inv.levels:
+            name = f"{inv.test}_{inv.pair}_{varied}_{v:.3f}"
+            out.setdefault(name, Job(name, inv.test, inv.pair, varied, v, REPEATS[inv.test]))
+    return list(out.values())
+
+
+def fit_inverse(x: np.ndarray, y: np.ndarray, target: float) -> dict[str, float]:
+    """Straight line y = a + b x through the bench points, solved for y = target.
+
+    Parameters
+    ----------
+    x, y
+        Input levels and the model's mean coefficient at each (at least two distinct x).
+    target
+        The measured coefficient.
+
+    Returns
+    -------
+    dict
+        ``intercept``, ``slope`` and ``input`` (the x at which the line gives ``target``).
+    """
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    if len(np.unique(x)) < 2:
+        raise InputError("a bench relation needs at least two distinct input levels")
+    b, a = np.polyfit(x, y, 1)
+    if abs(b) < 1e-9:  # flat within round-off
+        raise InputError("the bench coefficient does not change with its input: it cannot be inverted")
+    return {"intercept": float(a), "slope": float(b), "input": float((target - a) / b)}
+
+
+def _job_file(folder: Path, job: Job) -> Path:
+    return folder / f"{job.name}.json"
+
+
+def _matches(path: Path, job: Job, spheres: int, profile: str) -> bool:
+    """A finished bench file made with this job's inputs."""
+    try:
+        d = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        return False
+    p = d.get("params", {})
+    return (d.get("test") == job.test and d.get("pair") == job.pair and d.get("repeats") == job.repeats
+            and p.get("grain_spheres") == spheres and p.get("profile") == profile
+            and abs(float(p.get(job.input_name, -1.0)) - job.value) < 1e-12)
+
+
+def run_job(job: Job, folder: Path, inputs_file: Path, spheres: int, profile: str) -> Path:
+    """Run one bench test unless its finished file exists; written atomically."""
+    out = _job_file(folder, job)
+    if out.exists() and _matches(out, job, spheres, profile):
+        return out
+    cmd = [str(YADE_PYTHON), str(BENCH_SCRIPT), job.test, "--pair", job.pair, "--repeats", str(job.repeats),
+           "--params", str(inputs_file), "--profile", profile, "--set", f"grain_spheres={spheres}",
+           "--set", f"{job.input_name}={job.value}"]
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    cp = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    lines = [s for s in cp.stdout.splitlines() if s.startswith("{")]
+    if cp.returncode != 0 or not lines:
+        raise RuntimeError(f"bench run {job.name} failed (exit {cp.returncode}): {cp.stderr[-1500:]}")
+    tmp = out.with_suffix(".json.tmp")
+    tmp.write_text(lines[-1] + "\n", encoding="utf-8")
+    os.replace(tmp, out)
+    return out
+
+
+def derive(results: Path, measured_csv: Path, spheres: int, profile: str, workers: int,
+           base_factors: dict[str, float]) -> dict[str, Any]:
+    """Run (or reuse) the bench tests, invert them, and return the extension object.
+
+    Parameters
+    ----------
+    results
+        The study folder; bench files go to ``results/model_error/derive/n<spheres>/``.
+    measured_csv
+        Measured data (``doe_tables/measured.csv`` format).
+    spheres
+        Member spheres of the extended grain (``grain_spheres``).
+    profile
+        Profile of the bench runs (moduli, time step).
+    workers
+        Bench runs at a time.
+    base_factors
+        The eight inputs before inversion: measured coefficients, middle Poisson's ratios.
+
+    Returns
+    -------
+    dict
+        ``settings``, ``factors``, ``source`` and ``derivation`` (per inverted input: the
+        bench points, the fitted line, the raw and the used input, ``clamped``).
+    """
+    folder = results / "model_error" / "derive" / f"n{spheres}"
+    folder.mkdir(parents=True, exist_ok=True)
+    inputs_file = folder / "inputs.json"
+    inputs_file.write_text(json.dumps(dict(base_factors, profile=profile), indent=1), encoding="utf-8")
+    todo = jobs()
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        files = dict(zip([j.name for j in todo],
+                         pool.map(lambda j: run_job(j, folder, inputs_file, spheres, profile), todo)))
+    means = {name: json.loads(f.read_text(encoding="utf-8"))["model"] for name, f in files.items()}
+    measured = load_measured(measured_csv)
+    factors = dict(base_factors)
+    derivation = []
+    for inv in INVERSIONS:
+        pts = [(j.value, means[j.name]) for j in todo
+               if j.test == inv.test and j.pair == inv.pair and j.value in inv.levels
+               and j.input_name == (inv.input_name if inv.test == "drop" else f"mu_r_{inv.pair}")]
+        target = lookup(measured, inv.quantity, inv.measured_pair)
+        fit = fit_inverse(np.array([p[0] for p in pts]), np.array([p[1]["mean"] for p in pts]), target)
+        lo, hi = ALLOWED[inv.kind]
+        used = float(min(max(fit["input"], lo), hi))
+        factors[inv.input_name] = used
+        derivation.append({"input": inv.input_name, "bench": inv.note, "measured": target,
+                           "points": [{"input": x, "model_mean": m["mean"], "model_sd": m["sd"], "n": m["n"]}
+                                      for x, m in pts],
+                           "intercept": fit["intercept"], "slope": fit["slope"],
+                           "input_raw": fit["input"], "input_used": used,
+                           "clamped": used != fit["input"]})
+    source = (f"{spheres}-sphere rim; rolling friction and restitution inverted from the virtual bench tests "
+              f"({profile} profile) at the measured values, static friction as measured, Poisson's ratios "
+              "at Table 2's middle (python -m analysis model-error derive)")
+    return {"settings": {"grain_spheres": spheres}, "factors": factors, "source": source,
+            "derivation": derivation}
+
+
+def main(args: argparse.Namespace, base_factors: dict[str, float]) -> int:
+    """``model-error derive``: write ``model_error/extension.json``."""
+    if args.spheres < 6 or args.spheres % 2:
+        raise InputError(f"--spheres: {args.spheres}; allowed: even integers in [6, 64]")
+    ext = derive(args.results, args.measured, args.spheres, args.profile, args.workers, base_factors)
+    path = args.results / "model_error" / "extension.json"
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(ext, indent=1) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+    for d in ext["derivation"]:
+        flag = " (clamped)" if d["clamped"] else ""
+        print(f"{d['input']:15s} measured {d['measured']:.3f} -> input {d['input_used']:.4f}{flag}; "
+              f"bench line {d['intercept']:.3f} + {d['slope']:.3f} x")
+    print(f"wrote {path}", file=sys.stderr)
+    return 0
