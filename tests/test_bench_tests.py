@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import json
 import math
+import subprocess
 from pathlib import Path
 from typing import Callable
 
 import pytest
 
+from analysis.paths import YADE_PYTHON, YADE_SCRIPTS
 from tests.yaderun import run_script
 
 pytestmark = pytest.mark.yade
@@ -116,6 +118,76 @@ def test_raising_input_rolling_friction_raises_rolling_onset(bench) -> None:
     assert hi - lo > 0.5 * (0.19 - 0.03)
 
 
+def rim_centres(p: dict, n: int) -> list[tuple[float, float]]:
+    """Member centres (x, y) of an n-sphere grain in its mid-plane, from the documented rule.
+
+    Radius r = T/2 on an ellipse a = L/2 - r, b = (W/2 - r) / sin(360 (n//4)/n deg), member k
+    at 360 k/n degrees (yade_scripts/quinoa.py, ``grain_template``).
+    """
+    r = p["grain_thickness"] / 2.0
+    a = p["grain_length"] / 2.0 - r
+    b = (p["grain_width"] / 2.0 - r) / math.sin(2.0 * math.pi * (n // 4) / n)
+    return [(a * math.cos(2 * math.pi * k / n), b * math.sin(2 * math.pi * k / n)) for k in range(n)]
+
+
+def rim_tip_slope(p: dict, n: int, back: int, down: int) -> float:
+    """tan(beta) at which an edge-on grain on members ``back`` and ``down`` tips over ``down`` at mu_r = 0.
+
+    Rigid-body statics of a roll about the thickness axis: the plate touches both spheres, so
+    the line of their centres C_b C_d is parallel to it at height r; the centre of mass G (the
+    ring's centre) stands h = r + dist(G, line) above the plate and d = C_d . u (u the unit
+    vector from C_b to C_d) behind the downhill contact.  Without a rolling cap the grain tips
+    once the weight's moment about that contact changes sign: tan(beta) = d / h.  For a regular
+    ring of radius rho: d = rho sin(pi/n), h = r + rho cos(pi/n).
+    """
+    r = p["grain_thickness"] / 2.0
+    (xb, yb), (xd, yd) = rim_centres(p, n)[back], rim_centres(p, n)[down]
+    length = math.hypot(xd - xb, yd - yb)
+    ux, uy = (xd - xb) / length, (yd - yb) / length
+    return (xd * ux + yd * uy) / (r + abs(xb * uy - yb * ux))
+
+
+@pytest.mark.parametrize("n,edge", [(6, 1), (24, 6)])  # the edge beside the broad side's middle (90 deg)
+def test_rim_shape_alone_sets_the_rolling_onset_at_zero_rolling_friction(bench, n: int, edge: int) -> None:
+    """The dedicated simulation of the model-error study: no rolling moment (mu_r = 0), the grain kept in its
+    ring's plane (``--planar``: it rolls about its thickness axis only and cannot fall over sideways) and
+    released level on the edge of members ``edge`` and ``edge + 1``: its onset is the polygon's alone."""
+    res = bench("rolling", "--pair", "qp", "--repeats", "1", "--planar", "--rest-edge", str(edge),
+                "--set", f"grain_spheres={n}", mu_r_qp=0.0)
+    d = res["detail"][0]
+    assert res["params"]["grain_spheres"] == n and res["options"]["planar"] and res["input"]["value"] == 0.0
+    assert d["rest_pose"] == "edge" and d["motion"] == "roll"
+    assert d["rest_members"] == [edge, edge + 1] and d["rest_member_down"] == edge + 1  # it landed there
+    # ... and was still there when the tilt began.  A finer rim barely damps its rocking: released
+    # with a random spin, a 24-sphere grain rolled on through the 0.5 s settling (kinetic energy
+    # 1.7e-2 m g L) and 'tipped' at 0 deg.  Residual motion E = KE / (m g L) lowers the onset by
+    # about sqrt(2 E L / h) rad (the barrier left is h dbeta^2 / 2): 3 % of the n = 24 onset at E = 1e-6.
+    assert d["rest_ke_norm"] < 1e-6  # measured 2e-12 (n = 6), 8e-8 (n = 24, not below REST_KE in 0.5 s)
+    theory = rim_tip_slope(res["params"], n, edge, edge + 1)  # n = 6: (L - T) sin 30 deg / W = 0.2059
+    # Measured: 0.2054 (n = 6), 0.0679 vs 0.0678 (n = 24); 8 edges of n = 6, 12, 24 within 2.3 %.
+    assert d["tan_onset"] == pytest.approx(theory, rel=0.03)
+
+
+def test_n_sphere_grain_keeps_the_grain_extents_and_six_is_the_papers() -> None:
+    code = ("import sys, json; sys.path.insert(0, %r); import quinoa as Q\n"
+            "out = {n: [Q.template_extents(Q.grain_template(1.8e-3, 1.7e-3, 1.1e-3, n)),"
+            " Q.grain_template(1.8e-3, 1.7e-3, 1.1e-3, n)] for n in (6, 8, 12, 24, 64)}\n"
+            "try:\n    Q.grain_template(1.8e-3, 1.7e-3, 1.1e-3, 7)\nexcept ValueError:\n    out['odd'] = 'refused'\n"
+            "print(json.dumps(out))" % str(YADE_SCRIPTS))
+    cp = subprocess.run([str(YADE_PYTHON), "-c", code], capture_output=True, text=True, timeout=300)
+    assert cp.returncode == 0, cp.stderr[-2000:]
+    out = json.loads(cp.stdout.strip().splitlines()[-1])
+    assert out.pop("odd") == "refused"
+    for n, (extents, members) in out.items():
+        assert extents == pytest.approx([1.8e-3, 1.7e-3, 1.1e-3], rel=1e-12)
+        assert len(members) == int(n) and all(m[1] == pytest.approx(0.55e-3, rel=1e-15) for m in members)
+    # The paper's grain: 0, 60, ..., 300 deg on a = 0.35 mm, b = 0.30 mm / sin 60 deg.
+    b = 0.30e-3 / math.sin(math.radians(60.0))
+    for k, (c, _) in enumerate(out["6"][1]):
+        t = math.radians(60.0 * k)
+        assert c == pytest.approx([0.35e-3 * math.cos(t), b * math.sin(t), 0.0], abs=1e-15)
+
+
 @pytest.mark.parametrize("e", [0.455, 0.68])
 def test_sphere_like_drop_rebounds_with_input_restitution(bench, e: float) -> None:
     """One member straight below the centre of mass: the impact spins nothing."""
@@ -163,10 +235,16 @@ def test_drop_on_glued_grains_lands_on_grains(bench) -> None:
     ["drop", "--pair", "qp", "--height", "0"],
     ["rolling", "--pair", "qq", "--max-tilt-deg", "95"],
     ["sliding", "--pair", "qp", "--params", "/nonexistent/p.json"],
+    ["rolling", "--pair", "qp", "--rest-edge", "6"],  # the six-sphere grain's members are 0..5
 ])
 def test_bad_input_exits_2_with_a_message(args: list[str]) -> None:
     cp = run_script("bench_tests.py", *args, timeout=120)
     assert cp.returncode == 2 and "bad input" in cp.stderr
+
+
+def test_odd_number_of_grain_spheres_is_refused_by_name() -> None:
+    cp = run_script("bench_tests.py", "rolling", "--pair", "qp", "--set", "grain_spheres=7", timeout=120)
+    assert cp.returncode == 2 and "grain_spheres" in cp.stderr and "even" in cp.stderr
 
 
 def test_out_of_range_parameter_is_named(tmp_path: Path) -> None:

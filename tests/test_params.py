@@ -73,3 +73,21 @@ def test_same_run_accepts_an_echo_without_a_later_setting_at_its_legacy_value() 
     assert not P.same_run(dict(new, extra=1), new) and not P.same_run(None, new)
     del old["mu_s_qq"]  # a key without a legacy value may not be missing
     assert not P.same_run(old, new)
+
+
+def test_grain_spheres_is_six_in_every_profile_and_a_legacy_setting() -> None:
+    assert P.PROFILES and all(prof["grain_spheres"] == 6 for prof in P.PROFILES.values())
+    assert P.SETTINGS["grain_spheres"].legacy == 6 and P.SETTINGS["grain_spheres"].unit == "1"
+    six = P.resolve(dict(MIDDLE))
+    old = {k: v for k, v in six.items() if k != "grain_spheres"}  # a run made before the setting existed
+    assert P.same_run(old, six)
+    assert not P.same_run(old, P.resolve(dict(MIDDLE, grain_spheres=12)))
+    assert P.resolve(dict(MIDDLE, grain_spheres=12))["grain_spheres"] == 12
+
+
+@pytest.mark.parametrize("n,fragment", [(7, "even integers"), (13, "even integers"), (4, "[6, 64]"),
+                                        (66, "[6, 64]"), (12.5, "integer")])
+def test_grain_spheres_outside_the_allowed_values_is_named(n, fragment: str) -> None:
+    with pytest.raises(P.ParamError) as exc:
+        P.resolve(dict(MIDDLE, grain_spheres=n))
+    assert "grain_spheres" in str(exc.value) and fragment in str(exc.value)

@@ -87,3 +87,33 @@ def test_rolling_springs_from_other_moduli_equal_those_of_the_stiff_grains() -> 
     stiff, soft, soft_kr = json.loads(cp.stdout.strip().splitlines()[-1])
     assert soft_kr == pytest.approx(stiff, rel=1e-12)
     assert soft[0] / stiff[0] == pytest.approx((2e6 / 390e6) ** (2.0 / 3.0), rel=1e-9)
+
+
+def test_pla_contact_without_rolling_friction_keeps_no_moment_of_its_first_steps() -> None:
+    # A sphere rolling on PLA from its contact's first step: until the first fix (every
+    # rolling_fix_period steps) the contact has the quinoa-quinoa spring and cap and stores
+    # mu_r_qq 1.5 r |Fn|.  At mu_r_qp = 0 the fix must clear it: YADE applies no cap of 0 and
+    # k_r = 0 freezes the moment, a constant torque (without the reset: -15 % of v0 in 10 ms).
+    code = (
+        "import sys, json; sys.path.insert(0, sys.argv[1]); import params as P, quinoa as Q\n"
+        "from yade import Vector3\n"
+        "from yade.wrapper import PyRunner\n"
+        "m = Q.Model(P.resolve(dict(P.TABLE2_MIDDLE, profile='paper', mu_r_qp=0.0)))\n"
+        "O, r, v0 = Q.O, m.r_member, 0.1\n"
+        "O.dt = m.dt\n"
+        "plate = Q.facet([(-0.05, -0.05, 0.0), (0.15, -0.05, 0.0), (-0.05, 0.15, 0.0)], m.pla)\n"
+        "st = O.bodies[O.bodies.append(Q.utils.sphere((0.0, 0.0, r - 1e-8), r, material=m.quinoa))].state\n"
+        "st.vel, st.angVel = Vector3(v0, 0.0, 0.0), Vector3(0.0, v0 / r, 0.0)\n"
+        "fix = lambda: m.fix_pla_contacts([plate])\n"
+        "O.engines = m.engines([PyRunner(iterPeriod=m.p['rolling_fix_period'], command='fix()')])\n"
+        "arm = lambda: [i.phys.momentBend.norm() / (i.phys.normalForce.norm() * r) for i in O.interactions if i.isReal]\n"
+        "O.run(m.p['rolling_fix_period'] - 1, True)\n"
+        "before = arm()\n"
+        "O.run(int(0.01 / O.dt), True)\n"
+        "print(json.dumps({'before': before, 'after': arm(), 'speed': st.vel[0] / v0, 'mu_r_qq': m.p['mu_r_qq']}))\n")
+    cp = subprocess.run([str(YADE_PYTHON), "-c", code, str(YADE_SCRIPTS)], capture_output=True, text=True, timeout=300)
+    assert cp.returncode == 0, cp.stderr[-2000:]
+    res = json.loads(cp.stdout.strip().splitlines()[-1])
+    assert res["before"] == pytest.approx([1.5 * res["mu_r_qq"]])  # stored, at the quinoa-quinoa cap
+    assert res["after"] == [0.0]
+    assert res["speed"] == pytest.approx(1.0, abs=1e-3)  # rolls on freely

@@ -4,7 +4,7 @@ Usage (module form of yade: opens no network port; prints one JSON object)::
 
     /usr/bin/python3 yade_scripts/bench_tests.py sliding --pair qq|qp [--repeats N] [--seed S]
         [--params FILE.json] [--profile NAME] [--orientation random|flat|edge|pointdown]
-        [--rate-deg-s W] [--max-tilt-deg B] [--planar] [--set KEY=VALUE ...]
+        [--rate-deg-s W] [--max-tilt-deg B] [--planar] [--rest-edge K] [--set KEY=VALUE ...]
     /usr/bin/python3 yade_scripts/bench_tests.py rolling ...   (same options; default orientation edge)
     /usr/bin/python3 yade_scripts/bench_tests.py drop --pair qq|qp [--height H] ...
 
@@ -33,6 +33,7 @@ random layer of fixed grains lying flat on a PLA backing ("adhesive plate").
 member spheres).  ``--planar`` keeps the tested grain in the x-z plane (its y translation
 and its rotations about x and z blocked): an edge-on grain then rolls about its thickness
 axis only and cannot fall over sideways -- the test of the rim's shape alone, at mu_r = 0.
+``--rest-edge K`` releases an edge-on grain level on the edge of members K and K+1.
 
 Drop test: the grain falls a height H (its centre of mass, from release to the
 first contact) with a random orientation and no spin; h is the rebound apex of
@@ -115,6 +116,7 @@ class Protocol:
     height_m: float = 0.02        # drop test: fall height H [m]
     bed_spacing: float = BED_SPACING  # quinoa-quinoa plate: lattice spacing [grain lengths]
     planar: bool = False          # tilt tests: the grain moves in the x-z plane only (``--planar``)
+    rest_edge: int | None = None  # edge orientation: released level on members k, k+1 (``--rest-edge``)
 
 
 # -- inputs ------------------------------------------------------------------------------
@@ -188,12 +190,13 @@ def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return v + w * t + np.cross(u, t)
 
 
-def orientation(kind: str, rng: np.random.Generator) -> np.ndarray:
+def orientation(kind: str, rng: np.random.Generator, spin: float | None = None) -> np.ndarray:
     """A release orientation (w, x, y, z) of the grain frame (x length, y width, z thickness).
 
     ``random``: uniform over rotations.  ``flat``: lying on its face, random yaw.
     ``edge``: on its rim, ring plane vertical and along the slope (x-z), random
-    spin about the ring's axis.  ``pointdown``: the member at -x straight below
+    spin about the ring's axis (or ``spin`` [rad]; the random one is drawn anyway,
+    so later draws do not change).  ``pointdown``: the member at -x straight below
     the centre of mass (the contact normal passes through it), random yaw.
     """
     if kind == "random":
@@ -202,12 +205,28 @@ def orientation(kind: str, rng: np.random.Generator) -> np.ndarray:
         return yaw_quat(rng.uniform(0.0, 2 * math.pi))
     if kind == "edge":
         s = math.sqrt(0.5)
-        spin = rng.uniform(0.0, 2 * math.pi)
+        drawn = rng.uniform(0.0, 2 * math.pi)
+        spin = drawn if spin is None else spin
         return quat_mul(np.array([s, s, 0.0, 0.0]), yaw_quat(spin))  # +90 deg about x: z -> -y
     if kind == "pointdown":
         s = math.sqrt(0.5)
         return quat_mul(yaw_quat(rng.uniform(0.0, 2 * math.pi)), np.array([s, 0.0, -s, 0.0]))
     raise ValueError(f"unknown orientation {kind!r}")
+
+
+def edge_spin(template: list, k: int) -> float:
+    """Spin [rad] of the ``edge`` orientation that puts the edge of members k, k+1 level, at the bottom.
+
+    The edge orientation maps a grain-frame direction at angle phi in the mid-plane to
+    (cos(phi + spin), 0, sin(phi + spin)): the edge's outward normal must point down.
+    Member k+1 then lies downhill (+x), member k uphill.
+    """
+    c = np.array([m[0] for m in template])[:, :2]
+    p0, p1 = c[k % len(c)], c[(k + 1) % len(c)]
+    normal = np.array([p1[1] - p0[1], p0[0] - p1[0]])
+    if normal @ (p0 + p1) < 0:
+        normal = -normal
+    return -0.5 * math.pi - math.atan2(normal[1], normal[0])
 
 
 def bed_layout(m: Q.Model, rng: np.random.Generator, spacing: float) -> np.ndarray:
@@ -619,10 +638,13 @@ def run_test(test: str, pair: str, p: dict, repeats: int, proto: Protocol) -> di
     """
     t_wall = time.time()
     children = np.random.SeedSequence(p["seed"]).spawn(repeats)
+    spin = None if proto.rest_edge is None else edge_spin(
+        Q.grain_template(p["grain_length"], p["grain_width"], p["grain_thickness"], p["grain_spheres"]),
+        proto.rest_edge)
     detail = []
     for i, child in enumerate(children):
         rng = np.random.default_rng(child)
-        q = orientation(proto.orientation, rng)
+        q = orientation(proto.orientation, rng, spin)
         O.reset()
         m = Q.Model(p)  # materials of the fresh scene
         rep = (Drop if test == "drop" else Tilt)(m, pair, q, rng, proto).run()
@@ -671,6 +693,10 @@ def check_protocol(proto: Protocol, repeats: int, p: dict) -> None:
         raise P.ParamError(f"--rate-deg-s = {proto.rate_deg_s} must be > 0")
     if not 0 < proto.max_tilt_deg < 90:
         raise P.ParamError(f"--max-tilt-deg = {proto.max_tilt_deg} must be in (0, 90)")
+    if proto.rest_edge is not None and (proto.orientation != "edge"
+                                        or not 0 <= proto.rest_edge < p["grain_spheres"]):
+        raise P.ParamError(f"--rest-edge = {proto.rest_edge} needs --orientation edge and a member index in "
+                           f"[0, {p['grain_spheres'] - 1}] (grain_spheres = {p['grain_spheres']})")
     if not proto.bed_spacing >= 1.0:
         raise P.ParamError(f"--bed-spacing = {proto.bed_spacing} must be >= 1 (glued grains may not overlap)")
 
@@ -697,6 +723,9 @@ def main(argv: list[str] | None = None) -> int:
             s.add_argument("--planar", action="store_true",
                            help="the grain moves in the x-z plane only (no fall sideways): with "
                                 "--orientation edge, a roll about the thickness axis alone")
+            s.add_argument("--rest-edge", type=int, default=None, metavar="K",
+                           help="with --orientation edge: release the grain level on the edge of members K "
+                                "and K+1 (member k at 360 k/n deg; K+1 downhill) instead of a random spin")
         s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                        help="set any parameter last, e.g. grain_spheres=12 (repeatable)")
         s.add_argument("--bed-spacing", type=float, default=BED_SPACING,
@@ -715,7 +744,7 @@ def main(argv: list[str] | None = None) -> int:
         proto = Protocol(orientation=a.orientation, bed_spacing=a.bed_spacing,
                          **({"height_m": a.height} if a.test == "drop" else
                             {"rate_deg_s": a.rate_deg_s, "max_tilt_deg": a.max_tilt_deg,
-                             "planar": a.planar}))
+                             "planar": a.planar, "rest_edge": a.rest_edge}))
         check_protocol(proto, a.repeats, p)
     except P.ParamError as exc:
         print(f"bad input: {exc}", file=sys.stderr)

@@ -196,7 +196,8 @@ class Model:
 
         YADE has one ``eta`` per functor, so new facet contacts start with the
         quinoa-quinoa cap ``mu_r_qq * 1.5 r``; this sets ``mu_r_qp * r`` (the
-        sphere's radius is the rolling arm on a plane, as in EDEM).
+        sphere's radius is the rolling arm on a plane, as in EDEM).  With
+        ``mu_r_qp = 0`` it also clears the bending moment stored before the fix.
 
         Returns
         -------
@@ -204,12 +205,17 @@ class Model:
             Number of contacts corrected.
         """
         cap = self.p["mu_r_qp"] * self.r_member
+        zero = yade.Vector3(0.0, 0.0, 0.0)
         n = 0
         for fid in facet_ids:
             for i in O.bodies[fid].intrs():
                 if i.isReal:
                     i.phys.maxBendPl = cap
                     i.phys.kr = self.kr_qp
+                    if cap == 0.0:
+                        # YADE applies no cap of 0, and k_r = 0 would freeze the moment the quinoa-quinoa
+                        # spring stored: a constant torque (a rolling sphere lost 15 % of its speed in 10 ms).
+                        i.phys.momentBend = zero
                     n += 1
         return n
 
