@@ -3,11 +3,12 @@
 Usage::
 
     .venv/bin/python benchmarks/bench_collider.py [--state-time 0.6] [--steps 400] [--repeats 3]
-        [--work DIR] [--json]
+        [--work DIR] [--checkpoint FILE] [--variants a,b,...] [--json]
 
 Makes (once, in ``--work``) a heap state: a `fast`-profile run at the paper's
 calibrated point stopped at ``--state-time`` simulated seconds, and keeps its
-checkpoint.  Then, for each variant, loads that state, sets the collider and the
+checkpoint (or takes ``--checkpoint``, e.g. the full heap of a finished run's last
+checkpoint).  Then, for each variant, loads that state, sets the collider and the
 funnel's facets, runs 50 steps to settle the collider, and times ``--steps`` steps;
 ``--repeats`` rounds, the variants interleaved in one process (load from other work
 falls on all alike), median reported.  The physics is the same in every variant
@@ -17,8 +18,8 @@ collider's runs differ.
 Variants: ``yade_default`` (targetInterv 100, verletDist 0.25 r, the funnel as one band
 of long facets: the set-up before the speed work), ``study`` (targetInterv -1,
 verletDist 0.1 r, four bands: what ``quinoa.Model`` and ``repose.py`` use), and the
-two changes one at a time.  Prints ms per step, steps between collider runs and
-candidate interactions (real ones in brackets).
+two changes one at a time.  Prints wall and CPU ms per step, steps between
+collider runs and candidate interactions (real ones in brackets).
 """
 from __future__ import annotations
 
@@ -39,6 +40,9 @@ VARIANTS = {  # name: (targetInterv, verletDist / member radius, funnel bands)
     "collider_only": (-1, 0.10, 1),
     "bands_only": (100, 0.25, 4),
     "study": (-1, 0.10, 4),
+    "adaptive_0.1r": (100, 0.10, 4),
+    "adaptive_0.15r": (100, 0.15, 4),
+    "verlet_0.05r": (-1, 0.05, 4),
     "verlet_0.2r": (-1, 0.20, 4),
     "verlet_0.3r": (-1, 0.30, 4),
     "verlet_0.5r": (-1, 0.50, 4),
@@ -84,11 +88,11 @@ for _ in range(repeats):
         Q.cone_facets(r0, z0, r1, z1, 48, material, bands)
         O.run(50, True)
         n0 = col.numAction
-        t = time.time()
+        t, c = time.time(), time.process_time()
         O.run(steps, True)
-        wall = time.time() - t
+        wall, cpu = time.time() - t, time.process_time() - c
         out[name].append([wall / steps * 1e3, steps / max(col.numAction - n0, 1),
-                          len(O.interactions), O.interactions.countReal()])
+                          len(O.interactions), O.interactions.countReal(), cpu / steps * 1e3])
 print("RESULT " + json.dumps(out), flush=True)
 """
 
@@ -108,10 +112,11 @@ def make_state(work: Path, t_state: float) -> Path:
     return ckpt
 
 
-def time_variants(ckpt: Path, steps: int, repeats: int) -> dict[str, list[list[float]]]:
-    """Per variant: [ms per step, steps per collider run, candidate pairs, real] per repeat."""
+def time_variants(ckpt: Path, steps: int, repeats: int,
+                  variants: dict[str, tuple[int, float, int]]) -> dict[str, list[list[float]]]:
+    """Per variant: [wall ms per step, steps per collider run, candidate pairs, real, CPU ms per step] per repeat."""
     cp = subprocess.run([str(YADE_PYTHON), "-c", WORKER, str(ckpt), str(steps), str(repeats), str(YADE_SCRIPTS),
-                         json.dumps(VARIANTS)], capture_output=True, text=True)
+                         json.dumps(variants)], capture_output=True, text=True)
     line = [s for s in cp.stdout.splitlines() if s.startswith("RESULT ")]
     if not line:
         raise SystemExit(f"timing failed: {cp.stderr[-2000:]}")
@@ -126,28 +131,45 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "quinoa_bench_collider",
                     help="folder of the heap state (default %(default)s)")
+    ap.add_argument("--checkpoint", type=Path, default=None,
+                    help="time this repose checkpoint instead of making a state (e.g. a full heap of a finished "
+                         "run's folder); --state-time is then ignored")
+    ap.add_argument("--variants", default=",".join(VARIANTS),
+                    help="comma list of variants to time (default all; yade_default is always included)")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
-    a.work.mkdir(parents=True, exist_ok=True)
-    ckpt = make_state(a.work, a.state_time)
-    timed = time_variants(ckpt, a.steps, a.repeats)
+    names = ["yade_default"] + [v for v in a.variants.split(",") if v and v != "yade_default"]
+    unknown = [v for v in names if v not in VARIANTS]
+    if unknown:
+        ap.error(f"--variants: unknown {', '.join(unknown)}; allowed: {', '.join(VARIANTS)}")
+    variants = {v: VARIANTS[v] for v in names}
+    if a.checkpoint is not None:
+        if not a.checkpoint.is_file():
+            ap.error(f"--checkpoint: {a.checkpoint} is not a file")
+        ckpt, state = a.checkpoint, str(a.checkpoint)
+    else:
+        a.work.mkdir(parents=True, exist_ok=True)
+        ckpt, state = make_state(a.work, a.state_time), f"fast profile, paper point, t = {a.state_time} s"
+    timed = time_variants(ckpt, a.steps, a.repeats, variants)
     out = {}
-    for name, variant in VARIANTS.items():
+    for name, variant in variants.items():
         runs = timed[name]
         out[name] = {"targetInterv": variant[0], "verlet_over_r": variant[1], "funnel_bands": variant[2],
                      "ms_per_step_median": statistics.median(r[0] for r in runs),
                      "ms_per_step_all": [r[0] for r in runs],
+                     "cpu_ms_per_step_median": statistics.median(r[4] for r in runs),
                      "steps_per_collider_run": statistics.median(r[1] for r in runs),
                      "interactions": runs[-1][2], "real": runs[-1][3]}
     base = out["yade_default"]["ms_per_step_median"]
     for v in out.values():
         v["speed_up_vs_yade_default"] = base / v["ms_per_step_median"]
     if a.json:
-        print(json.dumps({"state_time_s": a.state_time, "steps": a.steps, "variants": out}, indent=1))
+        print(json.dumps({"state": state, "steps": a.steps, "variants": out}, indent=1))
         return 0
-    print(f"heap state: fast profile, paper point, t = {a.state_time} s; {a.steps} steps x {a.repeats}")
+    print(f"heap state: {state}; {a.steps} steps x {a.repeats}")
     for name, v in out.items():
-        print(f"{name:14s} {v['ms_per_step_median']:7.2f} ms/step  x{v['speed_up_vs_yade_default']:.2f}  "
+        print(f"{name:14s} {v['ms_per_step_median']:7.2f} ms/step ({v['cpu_ms_per_step_median']:.2f} CPU)  "
+              f"x{v['speed_up_vs_yade_default']:.2f}  "
               f"collider every {v['steps_per_collider_run']:.1f} steps  "
               f"{v['interactions']} candidate pairs ({v['real']} real)")
     return 0
