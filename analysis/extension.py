@@ -59,7 +59,7 @@ class Job:
     name: str
     test: str          # sliding | rolling | drop
     pair: str          # qq | qp
-    input_name: str    # the params.py key that is varied
+    input_name: str | None  # the params.py key that is varied (None: the inputs as given)
     value: float
     repeats: int
 
@@ -131,26 +131,38 @@ def _job_file(folder: Path, job: Job) -> Path:
     return folder / f"{job.name}.json"
 
 
-def _matches(path: Path, job: Job, spheres: int, profile: str) -> bool:
-    """A finished bench file made with this job's inputs."""
+def _matches(path: Path, job: Job, spheres: int, profile: str, inputs: dict[str, float] | None = None) -> bool:
+    """A finished bench file made with this job's inputs (and every one of ``inputs``)."""
     try:
         d = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, json.JSONDecodeError):
         return False
     p = d.get("params", {})
+    wanted = dict(inputs or {})
+    if job.input_name:
+        wanted[job.input_name] = job.value
     return (d.get("test") == job.test and d.get("pair") == job.pair and d.get("repeats") == job.repeats
             and p.get("grain_spheres") == spheres and p.get("profile") == profile
-            and abs(float(p.get(job.input_name, -1.0)) - job.value) < 1e-12)
+            and all(abs(float(p.get(k, float("nan"))) - float(v)) < 1e-12 for k, v in wanted.items()))
 
 
-def run_job(job: Job, folder: Path, inputs_file: Path, spheres: int, profile: str) -> Path:
-    """Run one bench test unless its finished file exists; written atomically."""
+def run_job(job: Job, folder: Path, inputs: dict[str, float], spheres: int, profile: str) -> Path:
+    """Run one bench test unless its finished file exists; written atomically.
+
+    ``inputs`` (the eight coefficients) go to ``folder/inputs.json``; the job's own
+    input, if any, is set last.
+    """
     out = _job_file(folder, job)
-    if out.exists() and _matches(out, job, spheres, profile):
+    if out.exists() and _matches(out, job, spheres, profile, inputs):
         return out
+    inputs_file = folder / "inputs.json"
+    text = json.dumps(dict(inputs, profile=profile), indent=1, sort_keys=True)
+    if not inputs_file.exists() or inputs_file.read_text(encoding="utf-8") != text:
+        inputs_file.write_text(text, encoding="utf-8")
     cmd = [str(YADE_PYTHON), str(BENCH_SCRIPT), job.test, "--pair", job.pair, "--repeats", str(job.repeats),
-           "--params", str(inputs_file), "--profile", profile, "--set", f"grain_spheres={spheres}",
-           "--set", f"{job.input_name}={job.value}"]
+           "--params", str(inputs_file), "--profile", profile, "--set", f"grain_spheres={spheres}"]
+    if job.input_name:
+        cmd += ["--set", f"{job.input_name}={job.value}"]
     env = dict(os.environ, OMP_NUM_THREADS="1")
     cp = subprocess.run(cmd, capture_output=True, text=True, env=env)
     lines = [s for s in cp.stdout.splitlines() if s.startswith("{")]
@@ -189,12 +201,10 @@ def derive(results: Path, measured_csv: Path, spheres: int, profile: str, worker
     """
     folder = results / "model_error" / "derive" / f"n{spheres}"
     folder.mkdir(parents=True, exist_ok=True)
-    inputs_file = folder / "inputs.json"
-    inputs_file.write_text(json.dumps(dict(base_factors, profile=profile), indent=1), encoding="utf-8")
     todo = jobs()
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
         files = dict(zip([j.name for j in todo],
-                         pool.map(lambda j: run_job(j, folder, inputs_file, spheres, profile), todo)))
+                         pool.map(lambda j: run_job(j, folder, base_factors, spheres, profile), todo)))
     means = {name: json.loads(f.read_text(encoding="utf-8"))["model"] for name, f in files.items()}
     measured = load_measured(measured_csv)
     factors = dict(base_factors)
@@ -219,6 +229,101 @@ def derive(results: Path, measured_csv: Path, spheres: int, profile: str, worker
               "at Table 2's middle (python -m analysis model-error derive)")
     return {"settings": {"grain_spheres": spheres}, "factors": factors, "source": source,
             "derivation": derivation}
+
+
+# The paper's bench tests: (test, pair) -> measured.csv (quantity, pair).
+BENCH = {("sliding", "qp"): ("static_friction", "quinoa-PLA"), ("sliding", "qq"): ("static_friction", "quinoa-quinoa"),
+         ("rolling", "qp"): ("rolling_friction", "quinoa-PLA"), ("rolling", "qq"): ("rolling_friction", "quinoa-quinoa"),
+         ("drop", "qp"): ("restitution", "quinoa-PLA"), ("drop", "qq"): ("restitution", "quinoa-quinoa")}
+INPUT_OF = {"sliding": "mu_s", "rolling": "mu_r", "drop": "restitution"}
+CHECK_REPEATS = {"sliding": 5, "rolling": 8, "drop": 10}
+
+
+def bench_check(results: Path, measured_csv: Path, profile: str, workers: int,
+                variants: dict[str, tuple[int, dict[str, float]]]) -> dict[str, Any]:
+    """Every bench test on every variant's grain and inputs, beside the measurement.
+
+    Parameters
+    ----------
+    results
+        The study folder; runs go to ``results/model_error/bench/<variant>/``.
+    measured_csv
+        Measured data.
+    profile
+        Profile of the bench runs.
+    workers
+        Bench runs at a time.
+    variants
+        Name -> (member spheres, the eight inputs).
+
+    Returns
+    -------
+    dict
+        ``rows``: per test and pair the measured value and, per variant, the input, the
+        model's mean, sd and n measured the lab's way, and its error against the measurement.
+    """
+    measured = load_measured(measured_csv)
+    todo = []
+    for name, (spheres, inputs) in variants.items():
+        folder = results / "model_error" / "bench" / name
+        folder.mkdir(parents=True, exist_ok=True)
+        for test, pair in BENCH:
+            todo.append((Job(f"{test}_{pair}", test, pair, None, float("nan"), CHECK_REPEATS[test]),
+                         folder, inputs, spheres))
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        files = list(pool.map(lambda t: run_job(t[0], t[1], t[2], t[3], profile), todo))
+    rows = []
+    for test, pair in BENCH:
+        quantity, mpair = BENCH[(test, pair)]
+        row: dict[str, Any] = {"test": test, "pair": pair, "measured": lookup(measured, quantity, mpair)}
+        for (job, _, inputs, spheres), f in zip(todo, files):
+            if (job.test, job.pair) != (test, pair):
+                continue
+            name = f.parent.name
+            model = json.loads(f.read_text(encoding="utf-8"))["model"]
+            row[name] = {"spheres": spheres, "input": inputs[f"{INPUT_OF[test]}_{pair}"], "mean": model["mean"],
+                         "sd": model["sd"], "n": model["n"],
+                         "error": None if model["mean"] is None else model["mean"] - row["measured"]}
+        rows.append(row)
+    return {"profile": profile, "variants": list(variants), "rows": rows}
+
+
+def bench_markdown(check: dict[str, Any]) -> str:
+    """The bench check as a Markdown table (``model_error/bench.md``)."""
+    names = check["variants"]
+    head = "| test | pair | measured | " + " | ".join(
+        f"{n}: input | {n}: model, lab's way (sd, n) | {n}: error" for n in names) + " |"
+    lines = [f"Virtual bench tests on each variant's grain and inputs, measured the lab's way "
+             f"(`python -m analysis model-error bench`, {check['profile']} profile; files under "
+             f"`model_error/bench/`). Error = model minus measured.", "", head,
+             "|" + "---|" * (3 + 3 * len(names))]
+    for r in check["rows"]:
+        cells = [r["test"], r["pair"], f"{r['measured']:.3f}"]
+        for n in names:
+            v = r[n]
+            if v["mean"] is None:
+                cells += [f"{v['input']:.3f}", "no onset of this motion", "-"]
+            else:
+                cells += [f"{v['input']:.3f}", f"{v['mean']:.3f} ({v['sd']:.3f}, {v['n']})", f"{v['error']:+.3f}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def check_main(args: argparse.Namespace, base_factors: dict[str, float]) -> int:
+    """``model-error bench``: the bench tests before and after the extension, ``model_error/bench.md``."""
+    path = args.results / "model_error" / "extension.json"
+    variants: dict[str, tuple[int, dict[str, float]]] = {"measured": (6, base_factors)}
+    if path.exists():
+        ext = json.loads(path.read_text(encoding="utf-8"))
+        variants["extended"] = (int(ext["settings"].get("grain_spheres", 6)), dict(ext["factors"]))
+    check = bench_check(args.results, args.measured, args.profile, args.workers, variants)
+    folder = args.results / "model_error"
+    for name, text in (("bench.json", json.dumps(check, indent=1) + "\n"), ("bench.md", bench_markdown(check))):
+        tmp = folder / f"{name}.tmp"
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, folder / name)
+    print(bench_markdown(check))
+    return 0
 
 
 def main(args: argparse.Namespace, base_factors: dict[str, float]) -> int:

@@ -6,7 +6,8 @@ seeds, through the study driver (resumable, ``DIR/model_error/<variant>/``).
 ``python -m analysis model-error summary [--results DIR] [--json]`` compares the variants.
 ``python -m analysis model-error derive [--spheres N] [--profile NAME] [--workers K]`` derives
 the extension's inputs from the virtual bench tests (``analysis/extension.py``) and
-writes ``DIR/model_error/extension.json``.
+writes ``DIR/model_error/extension.json``; ``python -m analysis model-error bench`` runs every
+bench test on the measured and the extended model and writes ``DIR/model_error/bench.md``.
 
 Variants:
 
@@ -174,7 +175,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     derive.add_argument("--profile", choices=("tiny", "fast", "paper"), default="tiny",
                         help="profile of the bench runs (default %(default)s: the moduli of BENCH_TESTS.md)")
     derive.add_argument("--workers", type=int, default=1, help="bench runs at a time (default %(default)s)")
-    for p in (run, summary, derive):
+    bench = sub.add_parser("bench", help="the bench tests on the measured and the extended model (bench.md)")
+    bench.add_argument("--profile", choices=("tiny", "fast", "paper"), default="tiny",
+                       help="profile of the bench runs (default %(default)s)")
+    bench.add_argument("--workers", type=int, default=1, help="bench runs at a time (default %(default)s)")
+    for p in (run, summary, derive, bench):
         p.add_argument("--results", type=Path, default=RESULTS, help="study folder (default %(default)s)")
         p.add_argument("--measured", type=Path, default=MEASURED_CSV, help="measured data (default %(default)s)")
 
@@ -187,6 +192,8 @@ def main(args: argparse.Namespace) -> int:
         return run_variant(args.variant, args)
     if args.action == "derive":
         return extension.main(args, measured_factors(args.measured))
+    if args.action == "bench":
+        return extension.check_main(args, measured_factors(args.measured))
     target = lookup(load_measured(args.measured), "repose_angle")
     s = summarize(args.results, target)
     path = folder(args.results) / "summary.json"

@@ -23,13 +23,13 @@ BASE = {"poisson_quinoa": 0.25, "poisson_pla": 0.36, "restitution_qq": 0.347, "r
 
 
 def fake_run_job(calls: list):
-    def run(job: extension.Job, folder: Path, inputs_file: Path, spheres: int, profile: str) -> Path:
+    def run(job: extension.Job, folder: Path, inputs: dict, spheres: int, profile: str) -> Path:
         out = folder / f"{job.name}.json"
-        if out.exists() and extension._matches(out, job, spheres, profile):
+        if out.exists() and extension._matches(out, job, spheres, profile, inputs):
             return out
         calls.append(job.name)
         a, b = PLANTED[(job.test, job.pair)]
-        params = dict(json.loads(inputs_file.read_text()), grain_spheres=spheres, profile=profile)
+        params = dict(inputs, grain_spheres=spheres, profile=profile)
         params[job.input_name] = job.value
         out.write_text(json.dumps({"test": job.test, "pair": job.pair, "repeats": job.repeats, "params": params,
                                    "model": {"mean": a + b * job.value, "sd": 0.01, "n": job.repeats}}))
