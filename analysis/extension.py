@@ -259,8 +259,9 @@ def bench_check(results: Path, measured_csv: Path, profile: str, workers: int,
     Returns
     -------
     dict
-        ``rows``: per test and pair the measured value and, per variant, the input, the
-        model's mean, sd and n measured the lab's way, and its error against the measurement.
+        ``rows``: per test and pair the lab's value (``lab``) and, per variant
+        (``variants``), the input, the model's mean, sd and n measured the lab's way, and
+        its error against the lab's value.
     """
     measured = load_measured(measured_csv)
     todo = []
@@ -275,15 +276,15 @@ def bench_check(results: Path, measured_csv: Path, profile: str, workers: int,
     rows = []
     for test, pair in BENCH:
         quantity, mpair = BENCH[(test, pair)]
-        row: dict[str, Any] = {"test": test, "pair": pair, "measured": lookup(measured, quantity, mpair)}
+        row: dict[str, Any] = {"test": test, "pair": pair, "lab": lookup(measured, quantity, mpair), "variants": {}}
         for (job, _, inputs, spheres), f in zip(todo, files):
             if (job.test, job.pair) != (test, pair):
                 continue
             name = f.parent.name
             model = json.loads(f.read_text(encoding="utf-8"))["model"]
-            row[name] = {"spheres": spheres, "input": inputs[f"{INPUT_OF[test]}_{pair}"], "mean": model["mean"],
-                         "sd": model["sd"], "n": model["n"],
-                         "error": None if model["mean"] is None else model["mean"] - row["measured"]}
+            row["variants"][name] = {"spheres": spheres, "input": inputs[f"{INPUT_OF[test]}_{pair}"],
+                                     "mean": model["mean"], "sd": model["sd"], "n": model["n"],
+                                     "error": None if model["mean"] is None else model["mean"] - row["lab"]}
         rows.append(row)
     return {"profile": profile, "variants": list(variants), "rows": rows}
 
@@ -291,16 +292,16 @@ def bench_check(results: Path, measured_csv: Path, profile: str, workers: int,
 def bench_markdown(check: dict[str, Any]) -> str:
     """The bench check as a Markdown table (``model_error/bench.md``)."""
     names = check["variants"]
-    head = "| test | pair | measured | " + " | ".join(
+    head = "| test | pair | lab | " + " | ".join(
         f"{n}: input | {n}: model, lab's way (sd, n) | {n}: error" for n in names) + " |"
     lines = [f"Virtual bench tests on each variant's grain and inputs, measured the lab's way "
              f"(`python -m analysis model-error bench`, {check['profile']} profile; files under "
-             f"`model_error/bench/`). Error = model minus measured.", "", head,
+             f"`model_error/bench/`). Lab: the paper's measurement; error = model minus lab.", "", head,
              "|" + "---|" * (3 + 3 * len(names))]
     for r in check["rows"]:
-        cells = [r["test"], r["pair"], f"{r['measured']:.3f}"]
+        cells = [r["test"], r["pair"], f"{r['lab']:.3f}"]
         for n in names:
-            v = r[n]
+            v = r["variants"][n]
             if v["mean"] is None:
                 cells += [f"{v['input']:.3f}", "no onset of this motion", "-"]
             else:

@@ -83,3 +83,29 @@ def test_a_bench_file_of_other_inputs_is_not_reused(tmp_path: Path) -> None:
     assert not extension._matches(f, extension.Job(job.name, "rolling", "qp", "mu_r_qp", 0.19, 4), 12, "tiny")
     f.write_text("{half")
     assert not extension._matches(f, job, 12, "tiny")
+
+
+def test_bench_check_tabulates_each_variant_beside_the_measurement(tmp_path: Path, monkeypatch) -> None:
+    def run(job: extension.Job, folder: Path, inputs: dict, spheres: int, profile: str) -> Path:
+        out = folder / f"{job.name}.json"
+        key = f"{extension.INPUT_OF[job.test]}_{job.pair}"
+        # planted: the 6-sphere grain shows twice its input, the 12-sphere one its input
+        mean = inputs[key] * (2.0 if spheres == 6 else 1.0)
+        out.write_text(json.dumps({"model": {"mean": mean, "sd": 0.01, "n": job.repeats}}))
+        return out
+    monkeypatch.setattr(extension, "run_job", run)
+    ext = dict(BASE, mu_r_qp=0.1)
+    check = extension.bench_check(tmp_path, MEASURED_CSV, "tiny", 1, {"measured": (6, BASE), "extended": (12, ext)})
+    rows = {(r["test"], r["pair"]): r for r in check["rows"]}
+    assert set(rows) == set(extension.BENCH)
+    r = rows[("rolling", "qp")]
+    assert r["lab"] == pytest.approx(0.124)
+    before, after = r["variants"]["measured"], r["variants"]["extended"]
+    assert (before["spheres"], before["input"], before["mean"]) == (6, pytest.approx(0.124), pytest.approx(0.248))
+    assert (after["spheres"], after["input"], after["mean"]) == (12, pytest.approx(0.1), pytest.approx(0.1))
+    assert (before["error"], after["error"]) == pytest.approx((0.124, -0.024))
+    d = rows[("drop", "qq")]
+    assert (d["lab"], d["variants"]["measured"]["mean"]) == pytest.approx((0.347, 0.694))
+    text = extension.bench_markdown(check)
+    assert "| drop | qq | 0.347 | 0.347 | 0.694 (0.010, 10) | +0.347 |" in text
+    assert text.count("\n| ") == 1 + 6  # header and one row per test
