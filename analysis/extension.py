@@ -305,7 +305,8 @@ def bench_markdown(check: dict[str, Any]) -> str:
             if v["mean"] is None:
                 cells += [f"{v['input']:.3f}", "no onset of this motion", "-"]
             else:
-                cells += [f"{v['input']:.3f}", f"{v['mean']:.3f} ({v['sd']:.3f}, {v['n']})", f"{v['error']:+.3f}"]
+                sd = "-" if v["sd"] is None else f"{v['sd']:.3f}"  # one onset: no spread
+                cells += [f"{v['input']:.3f}", f"{v['mean']:.3f} ({sd}, {v['n']})", f"{v['error']:+.3f}"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

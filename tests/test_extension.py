@@ -91,7 +91,8 @@ def test_bench_check_tabulates_each_variant_beside_the_measurement(tmp_path: Pat
         key = f"{extension.INPUT_OF[job.test]}_{job.pair}"
         # planted: the 6-sphere grain shows twice its input, the 12-sphere one its input
         mean = inputs[key] * (2.0 if spheres == 6 else 1.0)
-        out.write_text(json.dumps({"model": {"mean": mean, "sd": 0.01, "n": job.repeats}}))
+        one = spheres == 12 and job.test == "sliding"  # a single onset of the motion: no sd
+        out.write_text(json.dumps({"model": {"mean": mean, "sd": None if one else 0.01, "n": 1 if one else job.repeats}}))
         return out
     monkeypatch.setattr(extension, "run_job", run)
     ext = dict(BASE, mu_r_qp=0.1)
@@ -109,3 +110,4 @@ def test_bench_check_tabulates_each_variant_beside_the_measurement(tmp_path: Pat
     text = extension.bench_markdown(check)
     assert "| drop | qq | 0.347 | 0.347 | 0.694 (0.010, 10) | +0.347 |" in text
     assert text.count("\n| ") == 1 + 6  # header and one row per test
+    assert "| sliding | qp | 0.545 | 0.545 | 1.090 (0.010, 5) | +0.545 | 0.545 | 0.545 (-, 1) | +0.000 |" in text
