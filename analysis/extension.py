@@ -92,14 +92,18 @@ INVERSIONS = (
 REPEATS = {"rolling": 4, "drop": 10}
 
 
+def varied(inv: Inversion) -> str:
+    """The input the bench runs of an inversion vary (rolling: the tested pair's own)."""
+    return inv.input_name if inv.test == "drop" else f"mu_r_{inv.pair}"
+
+
 def jobs(inversions: tuple[Inversion, ...] = INVERSIONS) -> list[Job]:
     """The bench runs the inversions need (shared relations are run once)."""
     out: dict[str, Job] = {}
     for inv in inversions:
-        varied = inv.input_name if inv.test == "drop" else f"mu_r_{inv.pair}"
         for v in inv.levels:
-            name = f"{inv.test}_{inv.pair}_{varied}_{v:.3f}"
-            out.setdefault(name, Job(name, inv.test, inv.pair, varied, v, REPEATS[inv.test]))
+            name = f"{inv.test}_{inv.pair}_{varied(inv)}_{v:.3f}"
+            out.setdefault(name, Job(name, inv.test, inv.pair, varied(inv), v, REPEATS[inv.test]))
     return list(out.values())
 
 
@@ -210,9 +214,10 @@ def derive(results: Path, measured_csv: Path, spheres: int, profile: str, worker
     factors = dict(base_factors)
     derivation = []
     for inv in INVERSIONS:
+        # a level at which no repeat showed the motion (mean None) carries no point
         pts = [(j.value, means[j.name]) for j in todo
                if j.test == inv.test and j.pair == inv.pair and j.value in inv.levels
-               and j.input_name == (inv.input_name if inv.test == "drop" else f"mu_r_{inv.pair}")]
+               and j.input_name == varied(inv) and means[j.name]["mean"] is not None]
         target = lookup(measured, inv.quantity, inv.measured_pair)
         fit = fit_inverse(np.array([p[0] for p in pts]), np.array([p[1]["mean"] for p in pts]), target)
         lo, hi = ALLOWED[inv.kind]
