@@ -316,8 +316,14 @@ def bench_markdown(check: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _check_workers(workers: int) -> None:
+    if workers < 1:
+        raise InputError(f"--workers: {workers}; need at least 1")
+
+
 def check_main(args: argparse.Namespace, base_factors: dict[str, float]) -> int:
     """``model-error bench``: the bench tests before and after the extension, ``model_error/bench.md``."""
+    _check_workers(args.workers)
     path = args.results / "model_error" / "extension.json"
     variants: dict[str, tuple[int, dict[str, float]]] = {"measured": (6, base_factors)}
     if path.exists():
@@ -335,8 +341,9 @@ def check_main(args: argparse.Namespace, base_factors: dict[str, float]) -> int:
 
 def main(args: argparse.Namespace, base_factors: dict[str, float]) -> int:
     """``model-error derive``: write ``model_error/extension.json``."""
-    if args.spheres < 6 or args.spheres % 2:
+    if not 6 <= args.spheres <= 64 or args.spheres % 2:
         raise InputError(f"--spheres: {args.spheres}; allowed: even integers in [6, 64]")
+    _check_workers(args.workers)
     ext = derive(args.results, args.measured, args.spheres, args.profile, args.workers, base_factors)
     path = args.results / "model_error" / "extension.json"
     tmp = path.with_suffix(".json.tmp")

@@ -111,3 +111,16 @@ def test_bench_check_tabulates_each_variant_beside_the_measurement(tmp_path: Pat
     assert "| drop | qq | 0.347 | 0.347 | 0.694 (0.010, 10) | +0.347 |" in text
     assert text.count("\n| ") == 1 + 6  # header and one row per test
     assert "| sliding | qp | 0.545 | 0.545 | 1.090 (0.010, 5) | +0.545 | 0.545 | 0.545 (-, 1) | +0.000 |" in text
+
+
+@pytest.mark.parametrize("argv,fragment", [(["derive", "--spheres", "7"], "--spheres: 7"),
+                                           (["derive", "--spheres", "66"], "--spheres: 66"),
+                                           (["derive", "--workers", "0"], "--workers: 0"),
+                                           (["bench", "--workers", "0"], "--workers: 0")])
+def test_bad_options_are_named_before_any_run(argv: list, fragment: str, tmp_path: Path) -> None:
+    import subprocess
+    import sys
+    cp = subprocess.run([sys.executable, "-m", "analysis", "model-error", *argv, "--results", str(tmp_path)],
+                        capture_output=True, text=True, cwd=Path(__file__).resolve().parents[1])
+    assert cp.returncode != 0 and fragment in cp.stderr
+    assert not (tmp_path / "model_error").exists()
