@@ -7,8 +7,9 @@ fits the coefficient the model shows when measured the lab's way against its inp
 (a straight line), and inverts it at the measured value: the input that makes the
 model's bench test give what the lab measured.  Writes
 ``DIR/model_error/extension.json`` (``settings``, ``factors``, ``source``,
-``derivation``), the file that ``model-error run extended`` reads.  The measured
-repose angle is not used: it stays the held-out datum on which the gain is judged.
+``derived_profile``, ``derivation``), the file that ``model-error run extended`` reads.
+The measured repose angle is not used: it stays the held-out datum on which the gain
+is judged.
 
 Per coefficient (the reasons are in ``yade_scripts/BENCH_TESTS.md``):
 
@@ -18,21 +19,31 @@ Per coefficient (the reasons are in ``yade_scripts/BENCH_TESTS.md``):
   measured 0.141 -- the glued-grain plate of the model is a layer of pockets that no
   rolling coefficient frees a grain from, so it cannot be inverted; the rolling arm is
   the member radius in both pairs (``quinoa.Model``), so the rim's share transfers;
-* restitution, both pairs: the drop test, e = sqrt(h/H) over random orientations,
-  inverted at the measured 0.455 and 0.347;
+* restitution: the drop test on the *direct* collisions only, as the paper analysed
+  its films ("the grains that experienced a direct collision were analysed"): quinoa-PLA
+  inverted at 0.455; on the glued-grain plate the model has almost no direct collision,
+  so quinoa-quinoa keeps the measured 0.347 (flagged ``inverted: false``);
 * static friction: the measured values as they are -- the sliding test on PLA returns
   its input, and glued-plate sliding is pocket geometry (no inversion possible);
 * Poisson's ratios: Table 2's middle levels (not measured).
 
-Bench runs are files ``DIR/model_error/derive/n<N>/<name>.json`` (bench_tests.py's JSON);
-a finished file whose inputs match is reused, so a killed derivation resumes.  An
-inverted input outside what ``params.py`` allows is clamped to the nearest allowed
-value and flagged ``clamped``.
+A relation with fewer than two levels holding enough onsets (rolling: 2, direct drops:
+3) is not inverted: the input keeps its measured value and the derivation says why.
+Each inverted input carries ``input_se`` (the mean standard error of the bench means
+over the slope: the spread that seed noise alone puts on it) and ``extrapolated``
+(outside the levels run).  An input outside the extension's bounds (restitution
+0.01-0.99, rolling friction 0-1, inside what ``params.py`` allows) is clamped and
+flagged ``clamped``.
+
+Bench runs are files ``DIR/model_error/derive/n<N>/<name>.json`` (bench_tests.py's JSON)
+beside the ``inputs.json`` they were run with; a finished file whose inputs match is
+reused, so a killed derivation resumes, and a changed input runs again.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -48,8 +59,8 @@ from analysis.measured import load_measured, lookup
 from analysis.paths import YADE_PYTHON, YADE_SCRIPTS
 
 BENCH_SCRIPT = YADE_SCRIPTS / "bench_tests.py"
-# Allowed input ranges of yade_scripts/params.py for the inverted coefficients.
-ALLOWED = {"restitution": (0.01, 0.99), "rolling": (0.0, 1.0)}
+# The extension's bounds for inverted inputs (inside params.py's (0, 1] and [0, inf)).
+BOUNDS = {"restitution": (0.01, 0.99), "rolling": (0.0, 1.0)}
 
 
 @dataclass(frozen=True)
@@ -74,22 +85,35 @@ class Inversion:
     quantity: str      # measured.csv quantity
     measured_pair: str  # measured.csv pair
     levels: tuple[float, ...]
-    kind: str          # key of ALLOWED
+    kind: str          # key of BOUNDS
+    statistic: str     # key of bench_tests.py's JSON: "model", or "model_direct_only" (drops)
+    min_n: int         # onsets a level needs to count
     note: str
 
 
 INVERSIONS = (
     Inversion("mu_r_qp", "rolling", "qp", "rolling_friction", "quinoa-PLA", (0.03, 0.10, 0.19), "rolling",
-              "inclined-plane rolling on PLA, grain on its rim, random spin"),
+              "model", 2, "inclined-plane rolling on PLA, grain on its rim, random spin"),
     Inversion("mu_r_qq", "rolling", "qp", "rolling_friction", "quinoa-quinoa", (0.03, 0.10, 0.19), "rolling",
+              "model", 2,
               "the flat-surface rolling relation (as on PLA) inverted at the quinoa-quinoa measurement: "
               "the model's glued-grain plate is a layer of pockets that no rolling coefficient frees a grain from"),
     Inversion("restitution_qp", "drop", "qp", "restitution", "quinoa-PLA", (0.455, 0.65), "restitution",
-              "drop on PLA, e = sqrt(h/H), random orientations"),
+              "model_direct_only", 3, "drop on PLA, e = sqrt(h/H), direct collisions only (the paper's protocol)"),
     Inversion("restitution_qq", "drop", "qq", "restitution", "quinoa-quinoa", (0.347, 0.65), "restitution",
-              "drop on a glued-grain plate, e = sqrt(h/H), random orientations"),
+              "model_direct_only", 3,
+              "drop on a glued-grain plate, e = sqrt(h/H), direct collisions only (the paper's protocol)"),
 )
 REPEATS = {"rolling": 4, "drop": 10}
+
+# The paper's bench tests: (test, pair) -> measured.csv (quantity, pair), and the statistic
+# that measures them the lab's way.
+BENCH = {("sliding", "qp"): ("static_friction", "quinoa-PLA"), ("sliding", "qq"): ("static_friction", "quinoa-quinoa"),
+         ("rolling", "qp"): ("rolling_friction", "quinoa-PLA"), ("rolling", "qq"): ("rolling_friction", "quinoa-quinoa"),
+         ("drop", "qp"): ("restitution", "quinoa-PLA"), ("drop", "qq"): ("restitution", "quinoa-quinoa")}
+LAB_STATISTIC = {"sliding": "model", "rolling": "model", "drop": "model_direct_only"}
+INPUT_OF = {"sliding": "mu_s", "rolling": "mu_r", "drop": "restitution"}
+CHECK_REPEATS = {"sliding": 5, "rolling": 8, "drop": 10}
 
 
 def varied(inv: Inversion) -> str:
@@ -98,11 +122,11 @@ def varied(inv: Inversion) -> str:
 
 
 def jobs(inversions: tuple[Inversion, ...] = INVERSIONS) -> list[Job]:
-    """The bench runs the inversions need (shared relations are run once)."""
+    """The bench runs the inversions need, each once (both rolling inputs share one relation)."""
     out: dict[str, Job] = {}
     for inv in inversions:
         for v in inv.levels:
-            name = f"{inv.test}_{inv.pair}_{varied(inv)}_{v:.3f}"
+            name = f"{inv.test}_{inv.pair}_{varied(inv)}_{v:g}"
             out.setdefault(name, Job(name, inv.test, inv.pair, varied(inv), v, REPEATS[inv.test]))
     return list(out.values())
 
@@ -121,6 +145,11 @@ def fit_inverse(x: np.ndarray, y: np.ndarray, target: float) -> dict[str, float]
     -------
     dict
         ``intercept``, ``slope`` and ``input`` (the x at which the line gives ``target``).
+
+    Raises
+    ------
+    InputError
+        Fewer than two distinct levels, or a line flat within round-off.
     """
     x, y = np.asarray(x, float), np.asarray(y, float)
     if len(np.unique(x)) < 2:
@@ -131,51 +160,117 @@ def fit_inverse(x: np.ndarray, y: np.ndarray, target: float) -> dict[str, float]
     return {"intercept": float(a), "slope": float(b), "input": float((target - a) / b)}
 
 
-def _job_file(folder: Path, job: Job) -> Path:
-    return folder / f"{job.name}.json"
+def write_inputs(folder: Path, inputs: dict[str, float], profile: str) -> Path:
+    """``folder/inputs.json`` (the eight coefficients and the profile), atomically; its path."""
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "inputs.json"
+    text = json.dumps(dict(inputs, profile=profile), indent=1, sort_keys=True)
+    if not path.exists() or path.read_text(encoding="utf-8") != text:
+        tmp = folder / f".inputs.json.{os.getpid()}.tmp"
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    return path
 
 
-def _matches(path: Path, job: Job, spheres: int, profile: str, inputs: dict[str, float] | None = None) -> bool:
-    """A finished bench file made with this job's inputs (and every one of ``inputs``)."""
+def _matches(path: Path, job: Job, spheres: int, profile: str, inputs: dict[str, float]) -> bool:
+    """A finished bench file made with this job's test, repeats, grain, profile and every input."""
     try:
         d = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, json.JSONDecodeError):
         return False
     p = d.get("params", {})
-    wanted = dict(inputs or {})
+    wanted = dict(inputs)
     if job.input_name:
         wanted[job.input_name] = job.value
     return (d.get("test") == job.test and d.get("pair") == job.pair and d.get("repeats") == job.repeats
             and p.get("grain_spheres") == spheres and p.get("profile") == profile
-            and all(abs(float(p.get(k, float("nan"))) - float(v)) < 1e-12 for k, v in wanted.items()))
+            and all(abs(float(p.get(k, math.nan)) - float(v)) < 1e-12 for k, v in wanted.items()))
 
 
-def run_job(job: Job, folder: Path, inputs: dict[str, float], spheres: int, profile: str) -> Path:
-    """Run one bench test unless its finished file exists; written atomically.
+def run_job(job: Job, inputs_file: Path, spheres: int, profile: str, inputs: dict[str, float]) -> Path:
+    """Run one bench test beside ``inputs_file`` unless its finished file is there.
 
-    ``inputs`` (the eight coefficients) go to ``folder/inputs.json``; the job's own
-    input, if any, is set last.
+    Parameters
+    ----------
+    job
+        The test, pair, repeats and the input it sets last (if any).
+    inputs_file
+        ``inputs.json`` written by :func:`write_inputs`; the result goes beside it.
+    spheres, profile
+        Member spheres of the grain, profile of the run.
+    inputs
+        The coefficients in ``inputs_file`` (to recognise a finished file).
+
+    Returns
+    -------
+    Path
+        ``<name>.json``: bench_tests.py's JSON line, written atomically.
+
+    Raises
+    ------
+    RuntimeError
+        The bench run failed; its exit status and the end of its stderr are in the message.
     """
-    out = _job_file(folder, job)
+    out = inputs_file.parent / f"{job.name}.json"
     if out.exists() and _matches(out, job, spheres, profile, inputs):
         return out
-    inputs_file = folder / "inputs.json"
-    text = json.dumps(dict(inputs, profile=profile), indent=1, sort_keys=True)
-    if not inputs_file.exists() or inputs_file.read_text(encoding="utf-8") != text:
-        inputs_file.write_text(text, encoding="utf-8")
     cmd = [str(YADE_PYTHON), str(BENCH_SCRIPT), job.test, "--pair", job.pair, "--repeats", str(job.repeats),
            "--params", str(inputs_file), "--profile", profile, "--set", f"grain_spheres={spheres}"]
     if job.input_name:
         cmd += ["--set", f"{job.input_name}={job.value}"]
-    env = dict(os.environ, OMP_NUM_THREADS="1")
-    cp = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    cp = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
     lines = [s for s in cp.stdout.splitlines() if s.startswith("{")]
     if cp.returncode != 0 or not lines:
         raise RuntimeError(f"bench run {job.name} failed (exit {cp.returncode}): {cp.stderr[-1500:]}")
-    tmp = out.with_suffix(".json.tmp")
+    tmp = inputs_file.parent / f".{job.name}.json.tmp"
     tmp.write_text(lines[-1] + "\n", encoding="utf-8")
     os.replace(tmp, out)
     return out
+
+
+def invert(inv: Inversion, results: dict[str, dict], todo: list[Job], target: float) -> dict[str, Any]:
+    """One input from its bench relation, or its measured value when the relation is too thin.
+
+    Parameters
+    ----------
+    inv
+        The inversion.
+    results
+        bench_tests.py's JSON by job name.
+    todo
+        The jobs run.
+    target
+        The measured coefficient.
+
+    Returns
+    -------
+    dict
+        The derivation record: ``points`` (level, mean, sd, n of the statistic),
+        ``levels_without_enough_onsets``, and either ``inverted: true`` with the line,
+        ``input_raw``, ``input_se``, ``extrapolated``, ``clamped``, or ``inverted: false``
+        with ``reason``; ``input_used`` in both cases.
+    """
+    mine = [j for j in todo if j.test == inv.test and j.pair == inv.pair and j.input_name == varied(inv)
+            and j.value in inv.levels]
+    stats = [(j.value, results[j.name][inv.statistic]) for j in mine]
+    pts = [(x, m) for x, m in stats if m["mean"] is not None and m["n"] >= inv.min_n]
+    rec: dict[str, Any] = {"input": inv.input_name, "bench": inv.note, "statistic": inv.statistic,
+                           "measured": target,
+                           "points": [{"input": x, "model_mean": m["mean"], "model_sd": m["sd"], "n": m["n"]}
+                                      for x, m in stats],
+                           "levels_without_enough_onsets": [x for x, m in stats if (x, m) not in pts]}
+    if len(pts) < 2:
+        return rec | {"inverted": False, "input_used": target,
+                      "reason": f"only {len(pts)} of {len(stats)} levels had {inv.min_n} or more onsets "
+                                f"({inv.statistic}): the measured value is used"}
+    fit = fit_inverse(np.array([p[0] for p in pts]), np.array([p[1]["mean"] for p in pts]), target)
+    se_means = [m["sd"] / math.sqrt(m["n"]) for _, m in pts if m["sd"] is not None]
+    lo, hi = BOUNDS[inv.kind]
+    used = float(min(max(fit["input"], lo), hi))
+    return rec | {"inverted": True, "intercept": fit["intercept"], "slope": fit["slope"],
+                  "input_raw": fit["input"], "input_used": used, "clamped": used != fit["input"],
+                  "input_se": float(np.mean(se_means) / abs(fit["slope"])) if se_means else None,
+                  "extrapolated": not min(p[0] for p in pts) <= fit["input"] <= max(p[0] for p in pts)}
 
 
 def derive(results: Path, measured_csv: Path, spheres: int, profile: str, workers: int,
@@ -200,48 +295,27 @@ def derive(results: Path, measured_csv: Path, spheres: int, profile: str, worker
     Returns
     -------
     dict
-        ``settings``, ``factors``, ``source`` and ``derivation`` (per inverted input: the
-        bench points, the fitted line, the raw and the used input, ``clamped``).
+        ``settings``, ``factors``, ``source``, ``derived_profile`` and ``derivation`` (one
+        record per input of :data:`INVERSIONS`, see :func:`invert`).
     """
-    folder = results / "model_error" / "derive" / f"n{spheres}"
-    folder.mkdir(parents=True, exist_ok=True)
+    inputs_file = write_inputs(results / "model_error" / "derive" / f"n{spheres}", base_factors, profile)
     todo = jobs()
-    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
-        files = dict(zip([j.name for j in todo],
-                         pool.map(lambda j: run_job(j, folder, base_factors, spheres, profile), todo)))
-    means = {name: json.loads(f.read_text(encoding="utf-8"))["model"] for name, f in files.items()}
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        files = list(pool.map(lambda j: run_job(j, inputs_file, spheres, profile, base_factors), todo))
+    out = {j.name: json.loads(f.read_text(encoding="utf-8")) for j, f in zip(todo, files)}
     measured = load_measured(measured_csv)
     factors = dict(base_factors)
     derivation = []
     for inv in INVERSIONS:
-        # a level at which no repeat showed the motion (mean None) carries no point
-        pts = [(j.value, means[j.name]) for j in todo
-               if j.test == inv.test and j.pair == inv.pair and j.value in inv.levels
-               and j.input_name == varied(inv) and means[j.name]["mean"] is not None]
-        target = lookup(measured, inv.quantity, inv.measured_pair)
-        fit = fit_inverse(np.array([p[0] for p in pts]), np.array([p[1]["mean"] for p in pts]), target)
-        lo, hi = ALLOWED[inv.kind]
-        used = float(min(max(fit["input"], lo), hi))
-        factors[inv.input_name] = used
-        derivation.append({"input": inv.input_name, "bench": inv.note, "measured": target,
-                           "points": [{"input": x, "model_mean": m["mean"], "model_sd": m["sd"], "n": m["n"]}
-                                      for x, m in pts],
-                           "intercept": fit["intercept"], "slope": fit["slope"],
-                           "input_raw": fit["input"], "input_used": used,
-                           "clamped": used != fit["input"]})
-    source = (f"{spheres}-sphere rim; rolling friction and restitution inverted from the virtual bench tests "
-              f"({profile} profile) at the measured values, static friction as measured, Poisson's ratios "
-              "at Table 2's middle (python -m analysis model-error derive)")
+        rec = invert(inv, out, todo, lookup(measured, inv.quantity, inv.measured_pair))
+        factors[inv.input_name] = rec["input_used"]
+        derivation.append(rec)
+    source = (f"{spheres}-sphere rim; rolling friction and restitution from the virtual bench tests "
+              f"({profile} profile) inverted at the measured values where the model shows the lab's motion, "
+              "static friction as measured, Poisson's ratios at Table 2's middle (python -m analysis "
+              "model-error derive)")
     return {"settings": {"grain_spheres": spheres}, "factors": factors, "source": source,
-            "derivation": derivation}
-
-
-# The paper's bench tests: (test, pair) -> measured.csv (quantity, pair).
-BENCH = {("sliding", "qp"): ("static_friction", "quinoa-PLA"), ("sliding", "qq"): ("static_friction", "quinoa-quinoa"),
-         ("rolling", "qp"): ("rolling_friction", "quinoa-PLA"), ("rolling", "qq"): ("rolling_friction", "quinoa-quinoa"),
-         ("drop", "qp"): ("restitution", "quinoa-PLA"), ("drop", "qq"): ("restitution", "quinoa-quinoa")}
-INPUT_OF = {"sliding": "mu_s", "rolling": "mu_r", "drop": "restitution"}
-CHECK_REPEATS = {"sliding": 5, "rolling": 8, "drop": 10}
+            "derived_profile": profile, "derivation": derivation}
 
 
 def bench_check(results: Path, measured_csv: Path, profile: str, workers: int,
@@ -265,53 +339,68 @@ def bench_check(results: Path, measured_csv: Path, profile: str, workers: int,
     -------
     dict
         ``rows``: per test and pair the lab's value (``lab``) and, per variant
-        (``variants``), the input, the model's mean, sd and n measured the lab's way, and
-        its error against the lab's value.
+        (``variants``), the input, the model's mean, sd and n measured the lab's way
+        (drops: direct collisions only, as the paper), the all-bounce mean of drops, and
+        the error against the lab's value.
     """
     measured = load_measured(measured_csv)
     todo = []
     for name, (spheres, inputs) in variants.items():
-        folder = results / "model_error" / "bench" / name
-        folder.mkdir(parents=True, exist_ok=True)
+        inputs_file = write_inputs(results / "model_error" / "bench" / name, inputs, profile)
         for test, pair in BENCH:
-            todo.append((Job(f"{test}_{pair}", test, pair, None, float("nan"), CHECK_REPEATS[test]),
-                         folder, inputs, spheres))
-    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
-        files = list(pool.map(lambda t: run_job(t[0], t[1], t[2], t[3], profile), todo))
+            todo.append((Job(f"{test}_{pair}", test, pair, None, math.nan, CHECK_REPEATS[test]),
+                         inputs_file, inputs, spheres, name))
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        files = list(pool.map(lambda t: run_job(t[0], t[1], t[3], profile, t[2]), todo))
     rows = []
     for test, pair in BENCH:
         quantity, mpair = BENCH[(test, pair)]
         row: dict[str, Any] = {"test": test, "pair": pair, "lab": lookup(measured, quantity, mpair), "variants": {}}
-        for (job, _, inputs, spheres), f in zip(todo, files):
+        for (job, _, inputs, spheres, name), f in zip(todo, files):
             if (job.test, job.pair) != (test, pair):
                 continue
-            name = f.parent.name
-            model = json.loads(f.read_text(encoding="utf-8"))["model"]
+            d = json.loads(f.read_text(encoding="utf-8"))
+            m = d[LAB_STATISTIC[test]]
             row["variants"][name] = {"spheres": spheres, "input": inputs[f"{INPUT_OF[test]}_{pair}"],
-                                     "mean": model["mean"], "sd": model["sd"], "n": model["n"],
-                                     "error": None if model["mean"] is None else model["mean"] - row["lab"]}
+                                     "mean": m["mean"], "sd": m["sd"], "n": m["n"],
+                                     "all_bounces_mean": d["model"]["mean"] if test == "drop" else None,
+                                     "error": None if m["mean"] is None else m["mean"] - row["lab"]}
         rows.append(row)
     return {"profile": profile, "variants": list(variants), "rows": rows}
 
 
 def bench_markdown(check: dict[str, Any]) -> str:
-    """The bench check as a Markdown table (``model_error/bench.md``)."""
+    """The bench check as a Markdown table (``model_error/bench.md``).
+
+    Parameters
+    ----------
+    check
+        The output of :func:`bench_check`.
+
+    Returns
+    -------
+    str
+        A lead-in sentence and one row per test and pair.
+    """
     names = check["variants"]
     head = "| test | pair | lab | " + " | ".join(
         f"{n}: input | {n}: model, lab's way (sd, n) | {n}: error" for n in names) + " |"
     lines = [f"Virtual bench tests on each variant's grain and inputs, measured the lab's way "
              f"(`python -m analysis model-error bench`, {check['profile']} profile; files under "
-             f"`model_error/bench/`). Lab: the paper's measurement; error = model minus lab.", "", head,
+             f"`model_error/bench/`; drops: direct collisions only, as the paper analysed them, with the "
+             f"all-bounce mean in brackets). Lab: the paper's measurement; error = model minus lab.", "", head,
              "|" + "---|" * (3 + 3 * len(names))]
     for r in check["rows"]:
         cells = [r["test"], r["pair"], f"{r['lab']:.3f}"]
         for n in names:
             v = r["variants"][n]
+            extra = "" if v["all_bounces_mean"] is None else f" [all {v['all_bounces_mean']:.3f}]"
             if v["mean"] is None:
-                cells += [f"{v['input']:.3f}", "no onset of this motion", "-"]
+                none = "no direct collision" if r["test"] == "drop" else "no onset of this motion"
+                cells += [f"{v['input']:.3f}", none + extra, "-"]
             else:
                 sd = "-" if v["sd"] is None else f"{v['sd']:.3f}"  # one onset: no spread
-                cells += [f"{v['input']:.3f}", f"{v['mean']:.3f} ({sd}, {v['n']})", f"{v['error']:+.3f}"]
+                cells += [f"{v['input']:.3f}", f"{v['mean']:.3f} ({sd}, {v['n']}){extra}", f"{v['error']:+.3f}"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -321,37 +410,79 @@ def _check_workers(workers: int) -> None:
         raise InputError(f"--workers: {workers}; need at least 1")
 
 
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.parent / f".{path.name}.tmp"
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
 def check_main(args: argparse.Namespace, base_factors: dict[str, float]) -> int:
-    """``model-error bench``: the bench tests before and after the extension, ``model_error/bench.md``."""
+    """``model-error bench``: the bench tests of the measured and the extended model, ``bench.md``.
+
+    Parameters
+    ----------
+    args
+        ``results``, ``measured``, ``profile``, ``workers``.
+    base_factors
+        The measured variant's eight inputs.
+
+    Returns
+    -------
+    int
+        Exit status 0.
+    """
     _check_workers(args.workers)
     path = args.results / "model_error" / "extension.json"
     variants: dict[str, tuple[int, dict[str, float]]] = {"measured": (6, base_factors)}
     if path.exists():
         ext = json.loads(path.read_text(encoding="utf-8"))
         variants["extended"] = (int(ext["settings"].get("grain_spheres", 6)), dict(ext["factors"]))
+        if ext.get("derived_profile", args.profile) != args.profile:
+            print(f"note: the extension was derived at the {ext['derived_profile']} profile, "
+                  f"this check runs at {args.profile}", file=sys.stderr)
+    else:
+        print(f"note: {path} does not exist; only the measured variant is checked", file=sys.stderr)
     check = bench_check(args.results, args.measured, args.profile, args.workers, variants)
     folder = args.results / "model_error"
-    for name, text in (("bench.json", json.dumps(check, indent=1) + "\n"), ("bench.md", bench_markdown(check))):
-        tmp = folder / f"{name}.tmp"
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, folder / name)
+    _write_atomic(folder / "bench.json", json.dumps(check, indent=1) + "\n")
+    _write_atomic(folder / "bench.md", bench_markdown(check))
     print(bench_markdown(check))
     return 0
 
 
 def main(args: argparse.Namespace, base_factors: dict[str, float]) -> int:
-    """``model-error derive``: write ``model_error/extension.json``."""
+    """``model-error derive``: write ``model_error/extension.json``.
+
+    Parameters
+    ----------
+    args
+        ``results``, ``measured``, ``spheres``, ``profile``, ``workers``.
+    base_factors
+        The eight inputs before inversion.
+
+    Returns
+    -------
+    int
+        Exit status 0.
+
+    Raises
+    ------
+    InputError
+        ``--spheres`` not an even integer in [6, 64], or ``--workers`` below 1.
+    """
     if not 6 <= args.spheres <= 64 or args.spheres % 2:
         raise InputError(f"--spheres: {args.spheres}; allowed: even integers in [6, 64]")
     _check_workers(args.workers)
     ext = derive(args.results, args.measured, args.spheres, args.profile, args.workers, base_factors)
     path = args.results / "model_error" / "extension.json"
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(ext, indent=1) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
+    _write_atomic(path, json.dumps(ext, indent=1) + "\n")
     for d in ext["derivation"]:
-        flag = " (clamped)" if d["clamped"] else ""
-        print(f"{d['input']:15s} measured {d['measured']:.3f} -> input {d['input_used']:.4f}{flag}; "
-              f"bench line {d['intercept']:.3f} + {d['slope']:.3f} x")
+        if d["inverted"]:
+            flag = " (clamped)" if d["clamped"] else " (extrapolated)" if d["extrapolated"] else ""
+            se = "" if d["input_se"] is None else f" ± {d['input_se']:.3f}"
+            print(f"{d['input']:15s} measured {d['measured']:.3f} -> input {d['input_used']:.4f}{se}{flag}; "
+                  f"bench line {d['intercept']:.3f} + {d['slope']:.3f} x")
+        else:
+            print(f"{d['input']:15s} measured {d['measured']:.3f} kept: {d['reason']}")
     print(f"wrote {path}", file=sys.stderr)
     return 0
