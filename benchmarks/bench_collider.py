@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -116,7 +117,8 @@ def time_variants(ckpt: Path, steps: int, repeats: int,
                   variants: dict[str, tuple[int, float, int]]) -> dict[str, list[list[float]]]:
     """Per variant: [wall ms per step, steps per collider run, candidate pairs, real, CPU ms per step] per repeat."""
     cp = subprocess.run([str(YADE_PYTHON), "-c", WORKER, str(ckpt), str(steps), str(repeats), str(YADE_SCRIPTS),
-                         json.dumps(variants)], capture_output=True, text=True)
+                         json.dumps(variants)], capture_output=True, text=True,
+                        env=dict(os.environ, OMP_NUM_THREADS="1"))  # one thread: CPU time = the step's cost
     line = [s for s in cp.stdout.splitlines() if s.startswith("RESULT ")]
     if not line:
         raise SystemExit(f"timing failed: {cp.stderr[-2000:]}")
@@ -138,7 +140,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="comma list of variants to time (default all; yade_default is always included)")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
-    names = ["yade_default"] + [v for v in a.variants.split(",") if v and v != "yade_default"]
+    names = ["yade_default"] + [v.strip() for v in a.variants.split(",") if v.strip() and v.strip() != "yade_default"]
     unknown = [v for v in names if v not in VARIANTS]
     if unknown:
         ap.error(f"--variants: unknown {', '.join(unknown)}; allowed: {', '.join(VARIANTS)}")
@@ -161,15 +163,17 @@ def main(argv: list[str] | None = None) -> int:
                      "steps_per_collider_run": statistics.median(r[1] for r in runs),
                      "interactions": runs[-1][2], "real": runs[-1][3]}
     base = out["yade_default"]["ms_per_step_median"]
+    base_cpu = out["yade_default"]["cpu_ms_per_step_median"]
     for v in out.values():
         v["speed_up_vs_yade_default"] = base / v["ms_per_step_median"]
+        v["cpu_speed_up_vs_yade_default"] = base_cpu / v["cpu_ms_per_step_median"]
     if a.json:
         print(json.dumps({"state": state, "steps": a.steps, "variants": out}, indent=1))
         return 0
     print(f"heap state: {state}; {a.steps} steps x {a.repeats}")
     for name, v in out.items():
         print(f"{name:14s} {v['ms_per_step_median']:7.2f} ms/step ({v['cpu_ms_per_step_median']:.2f} CPU)  "
-              f"x{v['speed_up_vs_yade_default']:.2f}  "
+              f"x{v['speed_up_vs_yade_default']:.2f} (CPU x{v['cpu_speed_up_vs_yade_default']:.2f})  "
               f"collider every {v['steps_per_collider_run']:.1f} steps  "
               f"{v['interactions']} candidate pairs ({v['real']} real)")
     return 0
