@@ -135,7 +135,8 @@ def test_one_failing_row_does_not_stop_the_others(fake, tmp_path, monkeypatch):
     d = design(tmp_path, 6)
     out = tmp_path / "pb"
     fail = "pb_02=blowup,pb_03=crash,pb_04=abort,pb_05=hang"
-    p = cli(str(d), "--out", str(out), "--timeout", "3", "--profile", "tiny", env={"FAKE_REPOSE_FAIL": fail})
+    # 20 s: a healthy fake run must never reach the limit on a loaded machine (3 s did once)
+    p = cli(str(d), "--out", str(out), "--timeout", "20", "--profile", "tiny", env={"FAKE_REPOSE_FAIL": fail})
     assert p.returncode == 1
     assert "6 rows, 2 ok" in p.stdout and "4 failed" in p.stdout
     for rid in ("pb_02", "pb_03", "pb_04", "pb_05"):
