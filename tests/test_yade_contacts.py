@@ -72,6 +72,13 @@ def test_each_pair_gets_its_own_coefficients() -> None:
 
 
 @pytest.mark.yade
+def yade_json(code: str):
+    """Run ``code`` under YADE's python (argv[1]: yade_scripts/) and return its last line's JSON."""
+    cp = subprocess.run([str(YADE_PYTHON), "-c", code, str(YADE_SCRIPTS)], capture_output=True, text=True, timeout=300)
+    assert cp.returncode == 0, cp.stderr[-2000:]
+    return json.loads(cp.stdout.strip().splitlines()[-1])
+
+
 def test_rolling_springs_from_other_moduli_equal_those_of_the_stiff_grains() -> None:
     # kr = 2.25 k_n (mu_r R*)^2 with k_n of the rolling moduli: a 2 MPa grain given the
     # 390 MPa rolling moduli has the 390 MPa grain's springs, and its own are softer
@@ -82,9 +89,7 @@ def test_rolling_springs_from_other_moduli_equal_those_of_the_stiff_grains() -> 
         "k = lambda **o: (lambda M: (M.kr_qq, M.kr_qp))(Q.Model(P.resolve(dict(m, **o))))\n"
         "print(json.dumps([k(), k(young_quinoa=2e6, young_pla=12e6),\n"
         "                  k(young_quinoa=2e6, young_pla=12e6, rolling_young_quinoa=390e6, rolling_young_pla=2350e6)]))\n")
-    cp = subprocess.run([str(YADE_PYTHON), "-c", code, str(YADE_SCRIPTS)], capture_output=True, text=True, timeout=300)
-    assert cp.returncode == 0, cp.stderr[-2000:]
-    stiff, soft, soft_kr = json.loads(cp.stdout.strip().splitlines()[-1])
+    stiff, soft, soft_kr = yade_json(code)
     assert soft_kr == pytest.approx(stiff, rel=1e-12)
     assert soft[0] / stiff[0] == pytest.approx((2e6 / 390e6) ** (2.0 / 3.0), rel=1e-9)
 
@@ -111,9 +116,7 @@ def test_pla_contact_without_rolling_friction_keeps_no_moment_of_its_first_steps
         "before = arm()\n"
         "O.run(int(0.01 / O.dt), True)\n"
         "print(json.dumps({'before': before, 'after': arm(), 'speed': st.vel[0] / v0, 'mu_r_qq': m.p['mu_r_qq']}))\n")
-    cp = subprocess.run([str(YADE_PYTHON), "-c", code, str(YADE_SCRIPTS)], capture_output=True, text=True, timeout=300)
-    assert cp.returncode == 0, cp.stderr[-2000:]
-    res = json.loads(cp.stdout.strip().splitlines()[-1])
+    res = yade_json(code)
     assert res["before"] == pytest.approx([1.5 * res["mu_r_qq"]])  # stored, at the quinoa-quinoa cap
     assert res["after"] == [0.0]
     assert res["speed"] == pytest.approx(1.0, abs=1e-3)  # rolls on freely
