@@ -314,7 +314,8 @@ def supersede(folder: Path) -> Path:
     return target
 
 
-def _atomic_write(path: Path, text: str) -> None:
+def atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file beside it (safe across threads)."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.{threading.get_ident()}.tmp")
     tmp.write_text(text, encoding="utf-8")
     os.replace(tmp, path)
@@ -446,7 +447,7 @@ def run_row(spec: RunSpec) -> dict[str, Any]:
 def _execute(spec: RunSpec, lock_fd: int) -> dict[str, Any]:
     """Start the per-run command on the row's folder, wait (or kill at the time limit), classify."""
     folder = Path(spec.folder)
-    _atomic_write(folder / INPUT_JSON, json.dumps(spec.raw, indent=2) + "\n")
+    atomic_write(folder / INPUT_JSON, json.dumps(spec.raw, indent=2) + "\n")
     command = list(spec.command or (str(YADE_PYTHON), str(REPOSE_SCRIPT)))
     cmd = command + [str(folder / INPUT_JSON), str(folder)]
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
@@ -549,7 +550,7 @@ def responses_table(table: pd.DataFrame, outcomes: dict[str, dict[str, Any]], ou
 def write_responses(df: pd.DataFrame, out: Path) -> Path:
     """``out/responses.csv``, atomically (``%.10g`` numbers)."""
     path = out / RESPONSES
-    _atomic_write(path, df.to_csv(index=False, float_format="%.10g"))
+    atomic_write(path, df.to_csv(index=False, float_format="%.10g"))
     return path
 
 

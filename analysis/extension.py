@@ -54,6 +54,7 @@ from typing import Any
 
 import numpy as np
 
+from analysis.driver import atomic_write
 from analysis.errors import InputError
 from analysis.measured import load_measured, lookup
 from analysis.paths import YADE_PYTHON, YADE_SCRIPTS
@@ -166,9 +167,7 @@ def write_inputs(folder: Path, inputs: dict[str, float], profile: str) -> Path:
     path = folder / "inputs.json"
     text = json.dumps(dict(inputs, profile=profile), indent=1, sort_keys=True)
     if not path.exists() or path.read_text(encoding="utf-8") != text:
-        tmp = folder / f".inputs.json.{os.getpid()}.tmp"
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
+        atomic_write(path, text)
     return path
 
 
@@ -222,9 +221,7 @@ def run_job(job: Job, inputs_file: Path, spheres: int, profile: str, inputs: dic
     lines = [s for s in cp.stdout.splitlines() if s.startswith("{")]
     if cp.returncode != 0 or not lines:
         raise RuntimeError(f"bench run {job.name} failed (exit {cp.returncode}): {cp.stderr[-1500:]}")
-    tmp = inputs_file.parent / f".{job.name}.json.tmp"
-    tmp.write_text(lines[-1] + "\n", encoding="utf-8")
-    os.replace(tmp, out)
+    atomic_write(out, lines[-1] + "\n")
     return out
 
 
@@ -410,12 +407,6 @@ def _check_workers(workers: int) -> None:
         raise InputError(f"--workers: {workers}; need at least 1")
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.parent / f".{path.name}.tmp"
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-
-
 def check_main(args: argparse.Namespace, base_factors: dict[str, float]) -> int:
     """``model-error bench``: the bench tests of the measured and the extended model, ``bench.md``.
 
@@ -444,9 +435,10 @@ def check_main(args: argparse.Namespace, base_factors: dict[str, float]) -> int:
         print(f"note: {path} does not exist; only the measured variant is checked", file=sys.stderr)
     check = bench_check(args.results, args.measured, args.profile, args.workers, variants)
     folder = args.results / "model_error"
-    _write_atomic(folder / "bench.json", json.dumps(check, indent=1) + "\n")
-    _write_atomic(folder / "bench.md", bench_markdown(check))
-    print(bench_markdown(check))
+    text = bench_markdown(check)
+    atomic_write(folder / "bench.json", json.dumps(check, indent=1) + "\n")
+    atomic_write(folder / "bench.md", text)
+    print(text)
     return 0
 
 
@@ -475,7 +467,7 @@ def main(args: argparse.Namespace, base_factors: dict[str, float]) -> int:
     _check_workers(args.workers)
     ext = derive(args.results, args.measured, args.spheres, args.profile, args.workers, base_factors)
     path = args.results / "model_error" / "extension.json"
-    _write_atomic(path, json.dumps(ext, indent=1) + "\n")
+    atomic_write(path, json.dumps(ext, indent=1) + "\n")
     for d in ext["derivation"]:
         if d["inverted"]:
             flag = " (clamped)" if d["clamped"] else " (extrapolated)" if d["extrapolated"] else ""
