@@ -198,7 +198,7 @@ def main(args: argparse.Namespace) -> int:
     s = summarize(args.results, target)
     path = folder(args.results) / "summary.json"
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(s, indent=1), encoding="utf-8")
+    driver.atomic_write(path, json.dumps(s, indent=1))
     if args.json:
         print(json.dumps(s, indent=1))
         return 0
