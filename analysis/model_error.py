@@ -1,8 +1,11 @@
 """The model-error study's repose runs: measured coefficients as inputs, before and after the extension.
 
-``python -m analysis model-error run VARIANT [--results DIR] [--seeds K] [--profile NAME]
-[--workers N] [--timeout S] [--set KEY=VALUE ...]`` runs the repose test at one point, K
-seeds, through the study driver (resumable, ``DIR/model_error/<variant>/``).
+``python -m analysis model-error run VARIANT [--heap full|reduced] [--results DIR] [--seeds K]
+[--profile NAME] [--workers N] [--timeout S] [--set KEY=VALUE ...]`` runs the repose test at
+one point, K seeds, through the study driver (resumable): ``DIR/model_error/<variant>/`` on
+the paper's 50 mm chassis, ``DIR/model_error/reduced/<variant>/`` on the reduced heap of
+the fidelity studies (``params.REDUCED_HEAP``: 20 mm chassis, 600 grains, a tenth of the
+cost), where many seeds are affordable but only the shift between the variants carries over.
 ``python -m analysis model-error summary [--results DIR] [--json]`` compares the variants.
 ``python -m analysis model-error derive [--spheres N] [--profile NAME] [--workers K]`` derives
 the extension's inputs from the virtual bench tests (``analysis/extension.py``) and
@@ -24,7 +27,8 @@ Variants:
 Summary (``DIR/model_error/summary.json``): per variant the angles [deg] (Eq. 1), their
 mean, standard deviation and 95 % t interval, the error against the measured angle
 (deg and %), and the gain: the change in absolute error with a Welch 95 % interval of
-the difference of the means.
+the difference of the means.  Under ``reduced`` the same for the reduced heap, without
+errors (the measured angle belongs to the 50 mm chassis): the shift alone.
 """
 from __future__ import annotations
 
@@ -45,6 +49,7 @@ from analysis.paths import FACTORS_CSV, MEASURED_CSV, RESULTS
 from analysis.tables import read_factors
 
 VARIANTS = ("measured", "extended")
+HEAPS = ("full", "reduced")
 BASE_SEED = 20241213
 # parameter name -> (quantity, pair) in measured.csv; Poisson's ratios were not measured.
 MEASURED_INPUTS = {
@@ -57,6 +62,13 @@ MEASURED_INPUTS = {
 def folder(results: Path) -> Path:
     """``results/model_error``."""
     return results / "model_error"
+
+
+def variant_folder(results: Path, variant: str, heap: str = "full") -> Path:
+    """Driver folder of one variant's runs on one heap."""
+    if heap not in HEAPS:
+        raise InputError(f"--heap: {heap!r}; allowed: {', '.join(HEAPS)}")
+    return folder(results) / variant if heap == "full" else folder(results) / "reduced" / variant
 
 
 def measured_factors(measured_csv: Path = MEASURED_CSV) -> dict[str, float]:
@@ -97,7 +109,9 @@ def design(point: dict[str, float], seeds: int) -> pd.DataFrame:
 def run_variant(variant: str, args: argparse.Namespace) -> int:
     """Run (or resume) one variant; 0 when every run finished."""
     point, settings, source = variant_inputs(variant, args.results, args.measured)
-    out = folder(args.results) / variant
+    if args.heap == "reduced":
+        settings = {**settings, **driver.params.REDUCED_HEAP}
+    out = variant_folder(args.results, variant, args.heap)
     out.mkdir(parents=True, exist_ok=True)
     table = design(point, args.seeds)
     table["run_id"] = [f"{variant}_{i + 1:02d}" for i in range(len(table))]
@@ -105,40 +119,43 @@ def run_variant(variant: str, args: argparse.Namespace) -> int:
     options = driver.run_options(args)
     options = driver.RunOptions(options.profile, options.workers, options.timeout_s, options.scheduler,
                                 {**settings, **options.overrides})
-    (out / "variant.json").write_text(json.dumps({"variant": variant, "source": source, "factors": point,
-                                                  "settings": options.overrides, "profile": options.profile},
-                                                 indent=1), encoding="utf-8")
-    result = driver.run_design(out / "design.csv", out, options, label=f"model_error/{variant}")
-    print(driver.summary(result, f"model_error/{variant}"))
+    (out / "variant.json").write_text(json.dumps({"variant": variant, "heap": args.heap, "source": source,
+                                                  "factors": point, "settings": options.overrides,
+                                                  "profile": options.profile}, indent=1), encoding="utf-8")
+    label = f"model_error/{variant}" if args.heap == "full" else f"model_error/reduced/{variant}"
+    result = driver.run_design(out / "design.csv", out, options, label=label)
+    print(driver.summary(result, label))
     return 1 if result.failed else 0
 
 
-def describe(angles: np.ndarray, target: float) -> dict[str, Any]:
-    """Mean, sd, 95 % interval and error against ``target`` of one variant's angles."""
+def describe(angles: np.ndarray, target: float | None) -> dict[str, Any]:
+    """Mean, sd, 95 % interval and (if ``target`` is given) error against it of one variant's angles."""
     n = len(angles)
     mean = float(np.mean(angles))
     sd = float(np.std(angles, ddof=1)) if n > 1 else float("nan")
     half = float(stats.t.ppf(0.975, n - 1) * sd / math.sqrt(n)) if n > 1 else float("nan")
-    return {"n": n, "angles_deg": [float(a) for a in angles], "mean_deg": mean, "sd_deg": sd,
-            "ci95_deg": [mean - half, mean + half], "error_deg": mean - target,
-            "error_pct": 100.0 * (mean - target) / target}
+    out = {"n": n, "angles_deg": [float(a) for a in angles], "mean_deg": mean, "sd_deg": sd,
+           "ci95_deg": [mean - half, mean + half]}
+    if target is not None:
+        out |= {"error_deg": mean - target, "error_pct": 100.0 * (mean - target) / target}
+    return out
 
 
-def summarize(results: Path, target: float) -> dict[str, Any]:
-    """Both variants' angles against the measured angle, and the gain."""
-    out: dict[str, Any] = {"target_deg": target, "variants": {}}
+def compare(results: Path, heap: str, target: float | None) -> dict[str, Any]:
+    """One heap's variants and, with both at 2+ finished runs, the shift (and gain against ``target``)."""
+    out: dict[str, Any] = {"variants": {}}
     samples = {}
     for variant in VARIANTS:
-        f = folder(results) / variant / driver.RESPONSES
-        if not f.exists():
+        d = variant_folder(results, variant, heap)
+        if not (d / driver.RESPONSES).exists():
             continue
-        r = pd.read_csv(f)
+        r = pd.read_csv(d / driver.RESPONSES)
         ok = r[r["status"] == "ok"]
         if ok.empty:
             continue
         a = ok["angle_height_deg"].to_numpy(float)
         samples[variant] = a
-        info = json.loads((folder(results) / variant / "variant.json").read_text())
+        info = json.loads((d / "variant.json").read_text())
         out["variants"][variant] = {**describe(a, target), "source": info["source"], "settings": info["settings"],
                                     "factors": info["factors"], "profile": info["profile"],
                                     "wall_time_s_median": float(ok["wall_time_s"].median())}
@@ -149,11 +166,23 @@ def summarize(results: Path, target: float) -> dict[str, Any]:
         dof = (va + vb) ** 2 / (va ** 2 / (len(a) - 1) + vb ** 2 / (len(b) - 1))
         half = float(stats.t.ppf(0.975, dof) * math.sqrt(va + vb))
         diff = float(b.mean() - a.mean())
-        out["gain"] = {"abs_error_before_deg": abs(float(a.mean()) - target),
-                       "abs_error_after_deg": abs(float(b.mean()) - target),
-                       "abs_error_reduction_deg": abs(float(a.mean()) - target) - abs(float(b.mean()) - target),
-                       "mean_shift_deg": diff, "mean_shift_ci95_deg": [diff - half, diff + half],
-                       "welch_p": float(welch.pvalue)}
+        gain: dict[str, Any] = {"mean_shift_deg": diff, "mean_shift_ci95_deg": [diff - half, diff + half],
+                                "welch_p": float(welch.pvalue)}
+        if target is not None:
+            gain = {"abs_error_before_deg": abs(float(a.mean()) - target),
+                    "abs_error_after_deg": abs(float(b.mean()) - target),
+                    "abs_error_reduction_deg": abs(float(a.mean()) - target) - abs(float(b.mean()) - target),
+                    **gain}
+        out["gain"] = gain
+    return out
+
+
+def summarize(results: Path, target: float) -> dict[str, Any]:
+    """Both variants' angles against the measured angle and the gain; the reduced heap's shift."""
+    out: dict[str, Any] = {"target_deg": target, **compare(results, "full", target)}
+    reduced = compare(results, "reduced", None)
+    if reduced["variants"]:
+        out["reduced"] = {"settings": driver.params.REDUCED_HEAP, **reduced}
     return out
 
 
@@ -166,6 +195,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     run = sub.add_parser("run", help="run one variant's repose runs")
     run.add_argument("variant", choices=VARIANTS)
     run.add_argument("--seeds", type=int, default=3, help="repeats, each its own seed (default %(default)s)")
+    run.add_argument("--heap", choices=HEAPS, default="full",
+                     help="full: the paper's 50 mm chassis; reduced: params.REDUCED_HEAP (default %(default)s)")
     driver.add_run_options(run)
     summary = sub.add_parser("summary", help="compare the variants with the measured angle")
     summary.add_argument("--json", action="store_true")
@@ -207,7 +238,16 @@ def main(args: argparse.Namespace) -> int:
               f"error {v['error_deg']:+.2f} deg ({v['error_pct']:+.1f} %)")
     if "gain" in s:
         g = s["gain"]
-        print(f"gain: |error| {g['abs_error_before_deg']:.2f} -> {g['abs_error_after_deg']:.2f} deg; shift "
-              f"{g['mean_shift_deg']:+.2f} deg, 95 % CI [{g['mean_shift_ci95_deg'][0]:+.2f}, "
-              f"{g['mean_shift_ci95_deg'][1]:+.2f}], Welch p = {g['welch_p']:.3g}")
+        print(f"gain: |error| {g['abs_error_before_deg']:.2f} -> {g['abs_error_after_deg']:.2f} deg; {shift(g)}")
+    for name, v in s.get("reduced", {}).get("variants", {}).items():
+        print(f"reduced heap: {name:9s} angle {v['mean_deg']:.2f} ± {v['sd_deg']:.2f} deg (n = {v['n']})")
+    if "gain" in s.get("reduced", {}):
+        print(f"reduced heap: {shift(s['reduced']['gain'])}")
     return 0
+
+
+def shift(gain: dict[str, Any]) -> str:
+    """The extended-minus-measured shift of the mean angle, with its Welch interval, in words."""
+    lo, hi = gain["mean_shift_ci95_deg"]
+    return (f"shift {gain['mean_shift_deg']:+.2f} deg, 95 % CI [{lo:+.2f}, {hi:+.2f}], "
+            f"Welch p = {gain['welch_p']:.3g}")

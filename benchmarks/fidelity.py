@@ -10,10 +10,9 @@ groups is not seed noise of one of them):
 
 * ``modulus``: Young's modulus 390 (the paper's) / 100 / 20 / 5 / 2 MPa for quinoa, PLA
   at 6.03 times it as in Table 1, and 2 MPa with the rolling springs of 390 MPa grains
-  (``E2MPa_kr390``: the elastic roll before the rolling cap grows as the grains soften), at the paper's 0.20 T_R, on a *reduced heap* (20 mm
-  chassis, the paper's funnel and 50 mm drop: the impact that stresses the stiffness
-  is kept, the heap holds ~200 grains instead of ~3,000) -- full-size heaps at 390 MPa
-  cost hours each.
+  (``E2MPa_kr390``: the elastic roll before the rolling cap grows as the grains soften), at the paper's 0.20 T_R, on a *reduced heap* (``params.REDUCED_HEAP``: 20 mm
+  chassis 10 mm under the outlet, 600 grains; the heap holds ~200 grains instead of
+  ~3,000) -- full-size heaps at 390 MPa cost hours each.
 * ``timestep``: 0.20 (the paper's) against 0.35 and 0.50 of the Rayleigh time step, at
   the fast modulus, reduced heap.
 * ``paper_point``: the `fast` profile at the paper's calibrated point, four seeds: the
@@ -50,10 +49,7 @@ from analysis import designs, driver  # noqa: E402
 from analysis.paths import FACTORS_CSV, RESULTS  # noqa: E402
 from analysis.tables import read_factors  # noqa: E402
 
-# The reduced heap: the `tiny` test geometry (20 mm chassis 10 mm under the outlet, a 24 mm
-# funnel top).  With the full 50 mm drop a 20 mm chassis holds no heap at the low point:
-# the grains bounce off (measured: 4 of 975 stayed).
-REDUCED = {"chassis_diameter": 0.02, "outlet_height": 0.01, "funnel_top_diameter": 0.024, "n_grains": 600}
+REDUCED = driver.params.REDUCED_HEAP
 # E, F, G [1] of each point; the paper's calibrated point is that of results/paper_full.
 POINTS = {"low": (0.24, 0.32, 0.05), "middle": (0.47, 0.49, 0.12), "high": (0.70, 0.66, 0.19),
           "paper": (0.26, 0.38, 0.08)}

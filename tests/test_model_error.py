@@ -16,8 +16,8 @@ from analysis import model_error as M
 from analysis.errors import InputError
 
 
-def write_variant(results: Path, name: str, angles: list[float]) -> None:
-    d = results / "model_error" / name
+def write_variant(results: Path, name: str, angles: list[float], heap: str = "full") -> None:
+    d = M.variant_folder(results, name, heap)
     d.mkdir(parents=True)
     pd.DataFrame({"run_id": [f"{name}_{i}" for i in range(len(angles))], "status": "ok",
                   "angle_height_deg": angles, "wall_time_s": 100.0}).to_csv(d / "responses.csv", index=False)
@@ -67,3 +67,32 @@ def test_extended_variant_needs_its_file(tmp_path: Path) -> None:
                                                                           "source": "x"}))
     with pytest.raises(InputError, match="factors lack"):
         M.variant_inputs("extended", tmp_path)
+
+
+def test_reduced_heap_gives_the_shift_apart_and_no_error(tmp_path: Path) -> None:
+    write_variant(tmp_path, "measured", [30.0, 31.0, 32.0])
+    write_variant(tmp_path, "extended", [28.0, 28.5, 29.0])
+    write_variant(tmp_path, "measured", [18.0, 19.0, 20.0, 21.0], heap="reduced")  # mean 19.5
+    write_variant(tmp_path, "extended", [20.0, 22.0, 24.0], heap="reduced")        # mean 22
+    s = M.summarize(tmp_path, 28.14)
+    assert s["gain"]["mean_shift_deg"] == pytest.approx(-2.5)  # the full heap's, untouched by the reduced runs
+    r = s["reduced"]
+    assert r["settings"]["chassis_diameter"] == 0.02
+    assert r["variants"]["measured"]["mean_deg"] == pytest.approx(19.5) and r["variants"]["extended"]["n"] == 3
+    assert "error_deg" not in r["variants"]["measured"] and "abs_error_before_deg" not in r["gain"]
+    # Welch by hand: var 5/3 over 4 and 4 over 3
+    va, vb = (5 / 3) / 4, 4.0 / 3
+    dof = (va + vb) ** 2 / (va ** 2 / 3 + vb ** 2 / 2)
+    from scipy import stats
+    half = stats.t.ppf(0.975, dof) * math.sqrt(va + vb)
+    assert r["gain"]["mean_shift_ci95_deg"] == pytest.approx([2.5 - half, 2.5 + half])
+
+
+def test_no_reduced_runs_no_reduced_key(tmp_path: Path) -> None:
+    write_variant(tmp_path, "measured", [30.0, 31.0])
+    assert "reduced" not in M.summarize(tmp_path, 28.14)
+
+
+def test_unknown_heap_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match="--heap: 'half'; allowed: full, reduced"):
+        M.variant_folder(tmp_path, "measured", "half")

@@ -262,6 +262,23 @@ def test_model_error_one_variant_no_gain(tmp_path: Path) -> None:
     assert "Gain of the extension: needs both variants" in text
 
 
+def test_model_error_reduced_heap_shift_without_errors(tmp_path: Path) -> None:
+    write_model_error(tmp_path)
+    s = json.loads((tmp_path / "model_error" / "summary.json").read_text())
+    v = {k: x for k, x in s["variants"]["measured"].items() if k not in ("error_deg", "error_pct")}
+    s["reduced"] = {"settings": {"chassis_diameter": 0.02, "n_grains": 600},
+                    "variants": {"measured": v | {"mean_deg": 18.5, "n": 6}, "extended": v | {"mean_deg": 17.9, "n": 6}},
+                    "gain": {"mean_shift_deg": -0.6, "mean_shift_ci95_deg": [-1.9, 0.7], "welch_p": 0.32}}
+    write_json(tmp_path / "model_error" / "summary.json", s)
+    text = "\n".join(report.model_error_section(tmp_path))
+    reduced = text[text.index("reduced heap (chassis_diameter = 0.02, n_grains = 600"):]
+    assert "| measured | 6 | fast | 18.50 | 0.50 |" in reduced and "| extended | 6 | fast | 17.90 |" in reduced
+    header = next(line for line in reduced.splitlines() if line.startswith("| variant"))
+    assert "error" not in header and "measured [°]" not in header  # no error columns
+    assert ("Reduced heap: mean shift -0.60°, Welch 95 % CI -1.90 to +0.70°, p = 0.32; the interval contains 0: "
+            "no shift shown at these seeds.") in text
+
+
 # ---------------------------------------------------------------- the whole report
 
 SECTIONS = ("## Speed: the fast profile against the paper profile",

@@ -776,6 +776,39 @@ def calibration_section(results: Path, study: dict, factors: pd.DataFrame) -> li
     return lines
 
 
+def _variant_table(variants: dict[str, Any], target: float | None) -> list[str]:
+    """Markdown table of the model-error variants' angles (errors only against a target), then their inputs."""
+    rows = []
+    for name, v in variants.items():
+        row = {"variant": name, "runs": v.get("n"), "profile": v.get("profile"),
+               "simulated mean [°]": _fmt(v.get("mean_deg"), ".2f"), "sd [°]": _fmt(v.get("sd_deg"), ".2f"),
+               "95 % CI of the mean": _interval(v.get("ci95_deg"))}
+        if target is not None:
+            row |= {"measured [°]": _fmt(target, ".2f"), "error [°]": _fmt(v.get("error_deg"), "+.2f"),
+                    "error [%]": _fmt(v.get("error_pct"), "+.1f")}
+        rows.append(row | {"wall median [s]": _fmt(v.get("wall_time_s_median"), ".0f")})
+    lines = [md_table(pd.DataFrame(rows)), ""]
+    for name, v in variants.items():
+        settings = v.get("settings") or {}
+        inputs = ", ".join(f"{k} = {x:.4g}" if _num(x) is not None else f"{k} = {x}"
+                           for k, x in (v.get("factors") or {}).items())
+        lines.append(f"- `{name}`: {v.get('source', '')}; settings "
+                     + (", ".join(f"{k} = {x}" for k, x in settings.items()) or "those of the profile")
+                     + (f"; inputs {inputs}" if inputs else "") + ".")
+    return lines
+
+
+def _shift_text(gain: dict[str, Any]) -> str:
+    """'mean shift +x°, Welch 95 % CI [..], p = ..' and whether the interval excludes 0."""
+    ci = gain.get("mean_shift_ci95_deg") or [None, None]
+    lo, hi = _num(ci[0]), _num(ci[1])
+    verdict = ("" if lo is None or hi is None else
+               "; the interval contains 0: no shift shown at these seeds" if lo <= 0 <= hi else
+               "; the interval excludes 0")
+    return (f"mean shift {_fmt(gain.get('mean_shift_deg'), '+.2f')}°, Welch 95 % CI {_interval(ci, '+.2f')}, "
+            f"p = {_fmt(gain.get('welch_p'), '.3g')}{verdict}")
+
+
 def model_error_section(results: Path) -> list[str]:
     """Section "Model error": measured against simulated per variant, the gain, the bench tests and the cause.
 
@@ -789,7 +822,8 @@ def model_error_section(results: Path) -> list[str]:
     list of str
         Markdown lines from ``model_error/summary.json`` (a table per variant: runs,
         mean, sd, 95 % interval, error against the measured angle; each variant's inputs;
-        the gain with its Welch interval), then ``model_error/bench.md`` and
+        the gain with its Welch interval; the reduced heap's variants and shift if run), then
+        ``model_error/bench.md`` and
         ``model_error/cause.md`` included if present.
     """
     r = _shown_path(results)
@@ -809,38 +843,27 @@ def model_error_section(results: Path) -> list[str]:
             lines.append(not_run(f".venv/bin/python -m analysis model-error run measured --results {r}",
                                  "Measured against simulated: no variant has finished runs; "))
         else:
-            rows = [{"variant": name, "runs": v.get("n"), "profile": v.get("profile"),
-                     "simulated mean [°]": _fmt(v.get("mean_deg"), ".2f"), "sd [°]": _fmt(v.get("sd_deg"), ".2f"),
-                     "95 % CI of the mean": _interval(v.get("ci95_deg")),
-                     "measured [°]": _fmt(target, ".2f"),
-                     "error [°]": _fmt(v.get("error_deg"), "+.2f"), "error [%]": _fmt(v.get("error_pct"), "+.1f"),
-                     "wall median [s]": _fmt(v.get("wall_time_s_median"), ".0f")} for name, v in variants.items()]
             lines += ["The measured repose angle against the simulated one (`model_error/summary.json`, "
                       "`python -m analysis model-error summary`; Eq. 1, one run per seed; error = simulated mean "
-                      "minus measured):", "", md_table(pd.DataFrame(rows)), ""]
-            for name, v in variants.items():
-                settings = v.get("settings") or {}
-                inputs = ", ".join(f"{k} = {x:.4g}" if _num(x) is not None else f"{k} = {x}"
-                                   for k, x in (v.get("factors") or {}).items())
-                lines.append(f"- `{name}`: {v.get('source', '')}; settings "
-                             + (", ".join(f"{k} = {x}" for k, x in settings.items()) or "those of the profile")
-                             + (f"; inputs {inputs}" if inputs else "") + ".")
-            lines.append("")
+                      "minus measured):", "", *_variant_table(variants, target), ""]
         g = s.get("gain")
         if g:
-            ci = g.get("mean_shift_ci95_deg") or [None, None]
-            lo, hi = _num(ci[0]), _num(ci[1])
-            verdict = ("" if lo is None or hi is None else
-                       "; the interval contains 0: no shift shown at these seeds" if lo <= 0 <= hi else
-                       "; the interval excludes 0")
             lines.append(f"Gain of the extension: |error| {_fmt(g.get('abs_error_before_deg'), '.2f')}° → "
                          f"{_fmt(g.get('abs_error_after_deg'), '.2f')}° (reduction "
-                         f"{_fmt(g.get('abs_error_reduction_deg'), '+.2f')}°); mean shift "
-                         f"{_fmt(g.get('mean_shift_deg'), '+.2f')}°, Welch 95 % CI {_interval(ci, '+.2f')}, "
-                         f"p = {_fmt(g.get('welch_p'), '.3g')}{verdict}.")
+                         f"{_fmt(g.get('abs_error_reduction_deg'), '+.2f')}°); {_shift_text(g)}.")
         elif variants:
             lines.append("Gain of the extension: needs both variants (measured, extended) with at least 2 "
                          "finished runs each.")
+        reduced = s.get("reduced") or {}
+        if reduced.get("variants"):
+            geometry = ", ".join(f"{k} = {x}" for k, x in (reduced.get("settings") or {}).items())
+            lines += ["", f"The same comparison on the reduced heap ({geometry}; `model-error run VARIANT --heap "
+                      "reduced`), where more seeds are affordable. Its angle is not that of the 50 mm chassis, so "
+                      "it has no error against the measured angle: only the shift between the variants is "
+                      "compared (that it carries over to the 50 mm heap is an assumption the full-size runs "
+                      "above check):", "", *_variant_table(reduced["variants"], None), ""]
+            if reduced.get("gain"):
+                lines.append(f"Reduced heap: {_shift_text(reduced['gain'])}.")
     for name, what in (("bench.md", "The bench tests before and after the extension"),
                        ("cause.md", "The cause, and its evidence")):
         f = folder / name
