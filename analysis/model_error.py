@@ -23,12 +23,17 @@ Variants:
   (the eight inputs A-H by parameter name, derived from the measurements by the virtual
   bench tests: ``model-error derive``) and ``source`` (how they were derived).  The measured angle is not used
   to build it: it is the held-out datum on which the gain is judged.
+* ``shape_only``: the extension's grain (its ``settings``) with the measured coefficients,
+  and ``inputs_only``: the extension's inputs on the paper's six-sphere grain.  With
+  ``measured`` and ``extended`` they make a 2 x 2 design that splits the extension's shift
+  into what the grain's shape and what the derived inputs do to the heap.
 
 Summary (``DIR/model_error/summary.json``): per variant the angles [deg] (Eq. 1), their
 mean, standard deviation and 95 % t interval, the error against the measured angle
 (deg and %), and the gain: the change in absolute error with a Welch 95 % interval of
-the difference of the means.  Under ``reduced`` the same for the reduced heap, without
-errors (the measured angle belongs to the 50 mm chassis): the shift alone.
+the difference of the means; ``shifts``: every other variant's mean against ``measured``'s,
+each with its Welch interval.  Under ``reduced`` the same for the reduced heap, without
+errors (the measured angle belongs to the 50 mm chassis): the shifts alone.
 """
 from __future__ import annotations
 
@@ -48,7 +53,7 @@ from analysis.measured import load_measured, lookup
 from analysis.paths import FACTORS_CSV, MEASURED_CSV, RESULTS
 from analysis.tables import read_factors
 
-VARIANTS = ("measured", "extended")
+VARIANTS = ("measured", "extended", "shape_only", "inputs_only")
 HEAPS = ("full", "reduced")
 BASE_SEED = 20241213
 # parameter name -> (quantity, pair) in measured.csv; Poisson's ratios were not measured.
@@ -82,8 +87,11 @@ def measured_factors(measured_csv: Path = MEASURED_CSV) -> dict[str, float]:
 
 def variant_inputs(variant: str, results: Path, measured_csv: Path = MEASURED_CSV) -> tuple[dict[str, float], dict[str, Any], str]:
     """(factors by name, settings, source) of a variant."""
+    measured = "measured coefficients (doe_tables/measured.csv)"
     if variant == "measured":
-        return measured_factors(measured_csv), {}, "measured coefficients (doe_tables/measured.csv)"
+        return measured_factors(measured_csv), {}, measured
+    if variant not in VARIANTS:
+        raise InputError(f"variant: {variant!r}; allowed: {', '.join(VARIANTS)}")
     path = folder(results) / "extension.json"
     if not path.exists():
         raise InputError(f"{path} does not exist: the extended variant needs the extension's inputs "
@@ -96,7 +104,12 @@ def variant_inputs(variant: str, results: Path, measured_csv: Path = MEASURED_CS
     missing = [n for n in factors["name"] if n not in ext["factors"]]
     if missing:
         raise InputError(f"{path}: factors lack {', '.join(missing)}")
-    return {k: float(v) for k, v in ext["factors"].items()}, dict(ext["settings"]), str(ext["source"])
+    derived = {k: float(v) for k, v in ext["factors"].items()}
+    if variant == "shape_only":
+        return measured_factors(measured_csv), dict(ext["settings"]), f"{measured} on the extension's grain"
+    if variant == "inputs_only":
+        return derived, {}, f"the extension's inputs ({ext['source']}) on the paper's six-sphere grain"
+    return derived, dict(ext["settings"]), str(ext["source"])
 
 
 def design(point: dict[str, float], seeds: int) -> pd.DataFrame:
@@ -142,7 +155,10 @@ def describe(angles: np.ndarray, target: float | None) -> dict[str, Any]:
 
 
 def compare(results: Path, heap: str, target: float | None) -> dict[str, Any]:
-    """One heap's variants and, with both at 2+ finished runs, the shift (and gain against ``target``)."""
+    """One heap's variants, their shifts against ``measured`` (2+ finished runs each) and the gain.
+
+    The gain (``measured`` to ``extended``) holds the errors against ``target`` unless it is None.
+    """
     out: dict[str, Any] = {"variants": {}}
     samples = {}
     for variant in VARIANTS:
@@ -159,15 +175,12 @@ def compare(results: Path, heap: str, target: float | None) -> dict[str, Any]:
         out["variants"][variant] = {**describe(a, target), "source": info["source"], "settings": info["settings"],
                                     "factors": info["factors"], "profile": info["profile"],
                                     "wall_time_s_median": float(ok["wall_time_s"].median())}
-    if len(samples) == 2 and min(len(v) for v in samples.values()) >= 2:
+    base = samples.get("measured")
+    if base is not None and len(base) >= 2:
+        out["shifts"] = {v: welch_shift(base, b) for v, b in samples.items() if v != "measured" and len(b) >= 2}
+    if "extended" in out.get("shifts", {}):
         a, b = samples["measured"], samples["extended"]
-        welch = stats.ttest_ind(b, a, equal_var=False)
-        va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
-        dof = (va + vb) ** 2 / (va ** 2 / (len(a) - 1) + vb ** 2 / (len(b) - 1))
-        half = float(stats.t.ppf(0.975, dof) * math.sqrt(va + vb))
-        diff = float(b.mean() - a.mean())
-        gain: dict[str, Any] = {"mean_shift_deg": diff, "mean_shift_ci95_deg": [diff - half, diff + half],
-                                "welch_p": float(welch.pvalue)}
+        gain: dict[str, Any] = dict(out["shifts"]["extended"])
         if target is not None:
             gain = {"abs_error_before_deg": abs(float(a.mean()) - target),
                     "abs_error_after_deg": abs(float(b.mean()) - target),
@@ -175,6 +188,17 @@ def compare(results: Path, heap: str, target: float | None) -> dict[str, Any]:
                     **gain}
         out["gain"] = gain
     return out
+
+
+def welch_shift(a: np.ndarray, b: np.ndarray) -> dict[str, Any]:
+    """Mean of ``b`` minus mean of ``a`` [deg] with its Welch 95 % interval and p-value."""
+    welch = stats.ttest_ind(b, a, equal_var=False)
+    va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
+    dof = (va + vb) ** 2 / (va ** 2 / (len(a) - 1) + vb ** 2 / (len(b) - 1))
+    half = float(stats.t.ppf(0.975, dof) * math.sqrt(va + vb))
+    diff = float(b.mean() - a.mean())
+    return {"mean_shift_deg": diff, "mean_shift_ci95_deg": [diff - half, diff + half],
+            "welch_p": float(welch.pvalue)}
 
 
 def summarize(results: Path, target: float) -> dict[str, Any]:
@@ -238,11 +262,14 @@ def main(args: argparse.Namespace) -> int:
               f"error {v['error_deg']:+.2f} deg ({v['error_pct']:+.1f} %)")
     if "gain" in s:
         g = s["gain"]
-        print(f"gain: |error| {g['abs_error_before_deg']:.2f} -> {g['abs_error_after_deg']:.2f} deg; {shift(g)}")
-    for name, v in s.get("reduced", {}).get("variants", {}).items():
-        print(f"reduced heap: {name:9s} angle {v['mean_deg']:.2f} ± {v['sd_deg']:.2f} deg (n = {v['n']})")
-    if "gain" in s.get("reduced", {}):
-        print(f"reduced heap: {shift(s['reduced']['gain'])}")
+        print(f"gain: |error| {g['abs_error_before_deg']:.2f} -> {g['abs_error_after_deg']:.2f} deg")
+    for name, g in s.get("shifts", {}).items():
+        print(f"{name} against measured: {shift(g)}")
+    reduced = s.get("reduced", {})
+    for name, v in reduced.get("variants", {}).items():
+        print(f"reduced heap: {name:11s} angle {v['mean_deg']:.2f} ± {v['sd_deg']:.2f} deg (n = {v['n']})")
+    for name, g in reduced.get("shifts", {}).items():
+        print(f"reduced heap: {name} against measured: {shift(g)}")
     return 0
 
 

@@ -96,3 +96,28 @@ def test_no_reduced_runs_no_reduced_key(tmp_path: Path) -> None:
 def test_unknown_heap_is_refused(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="--heap: 'half'; allowed: full, reduced"):
         M.variant_folder(tmp_path, "measured", "half")
+
+
+def test_shifts_of_every_part_against_measured(tmp_path: Path) -> None:
+    write_variant(tmp_path, "measured", [30.0, 31.0, 32.0], heap="reduced")
+    write_variant(tmp_path, "shape_only", [27.0, 28.0, 29.0], heap="reduced")
+    write_variant(tmp_path, "inputs_only", [31.0], heap="reduced")  # one run: no interval, no shift
+    r = M.summarize(tmp_path, 28.14)["reduced"]
+    assert set(r["shifts"]) == {"shape_only"} and "gain" not in r
+    se = math.sqrt(2 / 3)  # equal variances 1 and n 3: Welch dof 4
+    from scipy import stats
+    assert r["shifts"]["shape_only"]["mean_shift_ci95_deg"] == pytest.approx(
+        [-3 - stats.t.ppf(0.975, 4) * se, -3 + stats.t.ppf(0.975, 4) * se])
+
+
+def test_parts_take_grain_and_inputs_from_their_sides(tmp_path: Path) -> None:
+    ext = {n: 0.1 for n in M.measured_factors()}
+    (tmp_path / "model_error").mkdir()
+    (tmp_path / "model_error" / "extension.json").write_text(json.dumps(
+        {"settings": {"grain_spheres": 12}, "factors": ext, "source": "bench"}))
+    f, settings, _ = M.variant_inputs("shape_only", tmp_path)
+    assert settings == {"grain_spheres": 12} and f == M.measured_factors()
+    f, settings, _ = M.variant_inputs("inputs_only", tmp_path)
+    assert settings == {} and f == ext
+    f, settings, _ = M.variant_inputs("extended", tmp_path)
+    assert settings == {"grain_spheres": 12} and f == ext

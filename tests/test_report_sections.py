@@ -268,15 +268,21 @@ def test_model_error_reduced_heap_shift_without_errors(tmp_path: Path) -> None:
     v = {k: x for k, x in s["variants"]["measured"].items() if k not in ("error_deg", "error_pct")}
     s["reduced"] = {"settings": {"chassis_diameter": 0.02, "n_grains": 600},
                     "variants": {"measured": v | {"mean_deg": 18.5, "n": 6}, "extended": v | {"mean_deg": 17.9, "n": 6}},
-                    "gain": {"mean_shift_deg": -0.6, "mean_shift_ci95_deg": [-1.9, 0.7], "welch_p": 0.32}}
+                    "gain": {"mean_shift_deg": -0.6, "mean_shift_ci95_deg": [-1.9, 0.7], "welch_p": 0.32},
+                    "shifts": {"extended": {"mean_shift_deg": -0.6, "mean_shift_ci95_deg": [-1.9, 0.7], "welch_p": 0.32},
+                               "shape_only": {"mean_shift_deg": -2.0, "mean_shift_ci95_deg": [-3.0, -1.0],
+                                              "welch_p": 0.001}}}
     write_json(tmp_path / "model_error" / "summary.json", s)
     text = "\n".join(report.model_error_section(tmp_path))
     reduced = text[text.index("reduced heap (chassis_diameter = 0.02, n_grains = 600"):]
     assert "| measured | 6 | fast | 18.50 | 0.50 |" in reduced and "| extended | 6 | fast | 17.90 |" in reduced
     header = next(line for line in reduced.splitlines() if line.startswith("| variant"))
     assert "error" not in header and "measured [°]" not in header  # no error columns
-    assert ("Reduced heap: mean shift -0.60°, Welch 95 % CI -1.90 to +0.70°, p = 0.32; the interval contains 0: "
-            "no shift shown at these seeds.") in text
+    assert ("- Reduced heap: `extended` against `measured`, the whole extension (grain and inputs): mean shift "
+            "-0.60°, Welch 95 % CI -1.90 to +0.70°, p = 0.32; the interval contains 0: no shift shown at these "
+            "seeds.") in text
+    assert ("- Reduced heap: `shape_only` against `measured`, the grain's shape alone: mean shift -2.00°, Welch "
+            "95 % CI -3.00 to -1.00°, p = 0.001; the interval excludes 0.") in text
 
 
 # ---------------------------------------------------------------- the whole report

@@ -798,6 +798,15 @@ def _variant_table(variants: dict[str, Any], target: float | None) -> list[str]:
     return lines
 
 
+def _part_shifts(shifts: dict[str, Any], prefix: str) -> list[str]:
+    """One line per variant's shift against ``measured``; with the 2 x 2 parts, what each part does."""
+    what = {"extended": "the whole extension (grain and inputs)", "shape_only": "the grain's shape alone",
+            "inputs_only": "the derived inputs alone"}
+    lines = [f"- {prefix}`{name}` against `measured`, {what.get(name, name)}: {_shift_text(g)}."
+             for name, g in shifts.items()]
+    return ["", *lines] if lines else []
+
+
 def _shift_text(gain: dict[str, Any]) -> str:
     """'mean shift +x°, Welch 95 % CI [..], p = ..' and whether the interval excludes 0."""
     ci = gain.get("mean_shift_ci95_deg") or [None, None]
@@ -854,6 +863,8 @@ def model_error_section(results: Path) -> list[str]:
         elif variants:
             lines.append("Gain of the extension: needs both variants (measured, extended) with at least 2 "
                          "finished runs each.")
+        # the gain line above already gives the whole extension's shift
+        lines += _part_shifts({k: x for k, x in (s.get("shifts") or {}).items() if not (g and k == "extended")}, "")
         reduced = s.get("reduced") or {}
         if reduced.get("variants"):
             geometry = ", ".join(f"{k} = {x}" for k, x in (reduced.get("settings") or {}).items())
@@ -862,8 +873,7 @@ def model_error_section(results: Path) -> list[str]:
                       "it has no error against the measured angle: only the shift between the variants is "
                       "compared (that it carries over to the 50 mm heap is an assumption the full-size runs "
                       "above check):", "", *_variant_table(reduced["variants"], None), ""]
-            if reduced.get("gain"):
-                lines.append(f"Reduced heap: {_shift_text(reduced['gain'])}.")
+            lines += _part_shifts(reduced.get("shifts") or {}, "Reduced heap: ")
     for name, what in (("bench.md", "The bench tests before and after the extension"),
                        ("cause.md", "The cause, and its evidence")):
         f = folder / name
