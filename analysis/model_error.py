@@ -32,7 +32,10 @@ Summary (``DIR/model_error/summary.json``): per variant the angles [deg] (Eq. 1)
 mean, standard deviation and 95 % t interval, the error against the measured angle
 (deg and %), and the gain: the change in absolute error with a Welch 95 % interval of
 the difference of the means; ``shifts``: every other variant's mean against ``measured``'s,
-each with its Welch interval.  Under ``reduced`` the same for the reduced heap, without
+each with its Welch interval; ``parts``, with all four variants at 2+ runs: the 2 x 2's
+OLS fit ``angle ~ shape * inputs`` (0/1 codes, pooled error), whose ``shape`` term is the
+grain's effect at the measured inputs, ``inputs`` the derived inputs' effect on the
+six-sphere grain and ``shape:inputs`` how far the two together differ from their sum.  Under ``reduced`` the same for the reduced heap, without
 errors (the measured angle belongs to the 50 mm chassis): the shifts alone.
 """
 from __future__ import annotations
@@ -45,6 +48,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+import statsmodels.formula.api as smf
 from scipy import stats
 
 from analysis import designs, driver, extension
@@ -187,7 +191,27 @@ def compare(results: Path, heap: str, target: float | None) -> dict[str, Any]:
                     "abs_error_reduction_deg": abs(float(a.mean()) - target) - abs(float(b.mean()) - target),
                     **gain}
         out["gain"] = gain
+    parts = split_parts(samples)
+    if parts:
+        out["parts"] = parts
     return out
+
+
+# variant -> (shape, inputs) codes of the 2 x 2: 1 = the extension's side
+PARTS = {"measured": (0, 0), "shape_only": (1, 0), "inputs_only": (0, 1), "extended": (1, 1)}
+
+
+def split_parts(samples: dict[str, np.ndarray]) -> dict[str, Any] | None:
+    """The 2 x 2 fit ``angle ~ shape * inputs`` over the four variants, None unless each has 2+ runs."""
+    if not all(len(samples.get(v, ())) >= 2 for v in PARTS):
+        return None
+    d = pd.DataFrame([{"angle": a, "shape": PARTS[v][0], "inputs": PARTS[v][1]}
+                      for v in PARTS for a in samples[v]])
+    fit = smf.ols("angle ~ shape * inputs", data=d).fit()
+    ci = fit.conf_int(0.05)
+    terms = {t: {"effect_deg": float(fit.params[t]), "ci95_deg": [float(ci.loc[t, 0]), float(ci.loc[t, 1])],
+                 "p_value": float(fit.pvalues[t])} for t in ("shape", "inputs", "shape:inputs")}
+    return {"terms": terms, "residual_sd_deg": float(np.sqrt(fit.scale)), "df_resid": int(fit.df_resid)}
 
 
 def welch_shift(a: np.ndarray, b: np.ndarray) -> dict[str, Any]:
@@ -270,6 +294,10 @@ def main(args: argparse.Namespace) -> int:
         print(f"reduced heap: {name:11s} angle {v['mean_deg']:.2f} ± {v['sd_deg']:.2f} deg (n = {v['n']})")
     for name, g in reduced.get("shifts", {}).items():
         print(f"reduced heap: {name} against measured: {shift(g)}")
+    for heap, where in ((s, ""), (reduced, "reduced heap: ")):
+        for term, t in heap.get("parts", {}).get("terms", {}).items():
+            print(f"{where}2 x 2 term {term}: {t['effect_deg']:+.2f} deg, 95 % CI [{t['ci95_deg'][0]:+.2f}, "
+                  f"{t['ci95_deg'][1]:+.2f}], p = {t['p_value']:.3g}")
     return 0
 
 

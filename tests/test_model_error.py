@@ -121,3 +121,28 @@ def test_parts_take_grain_and_inputs_from_their_sides(tmp_path: Path) -> None:
     assert settings == {} and f == ext
     f, settings, _ = M.variant_inputs("extended", tmp_path)
     assert settings == {"grain_spheres": 12} and f == ext
+
+
+def test_two_by_two_parts_against_cell_means(tmp_path: Path) -> None:
+    cells = {"measured": [30.0, 31.0, 32.0], "shape_only": [29.0, 30.0, 31.0],
+             "inputs_only": [27.0, 28.0, 29.0], "extended": [24.0, 25.0, 26.0]}
+    for name, angles in cells.items():
+        write_variant(tmp_path, name, angles, heap="reduced")
+    parts = M.summarize(tmp_path, 28.14)["reduced"]["parts"]
+    t = parts["terms"]
+    # 0/1 codes: the coefficients are differences of cell means (31, 30, 28, 25)
+    assert t["shape"]["effect_deg"] == pytest.approx(-1.0) and t["inputs"]["effect_deg"] == pytest.approx(-3.0)
+    assert t["shape:inputs"]["effect_deg"] == pytest.approx(25 - 30 - 28 + 31)
+    # pooled variance 1 on 12 - 4 = 8 dof; se of a difference of two cells sqrt(2/3), of the contrast sqrt(4/3)
+    from scipy import stats
+    q = stats.t.ppf(0.975, 8)
+    assert parts["df_resid"] == 8 and parts["residual_sd_deg"] == pytest.approx(1.0)
+    assert t["shape"]["ci95_deg"] == pytest.approx([-1 - q * math.sqrt(2 / 3), -1 + q * math.sqrt(2 / 3)])
+    assert t["shape:inputs"]["ci95_deg"] == pytest.approx([-2 - q * math.sqrt(4 / 3), -2 + q * math.sqrt(4 / 3)])
+    assert t["inputs"]["p_value"] == pytest.approx(2 * stats.t.sf(3 / math.sqrt(2 / 3), 8))
+
+
+def test_no_parts_without_all_four(tmp_path: Path) -> None:
+    for name in ("measured", "shape_only", "extended"):
+        write_variant(tmp_path, name, [30.0, 31.0], heap="reduced")
+    assert "parts" not in M.summarize(tmp_path, 28.14)["reduced"]

@@ -271,7 +271,9 @@ def test_model_error_reduced_heap_shift_without_errors(tmp_path: Path) -> None:
                     "gain": {"mean_shift_deg": -0.6, "mean_shift_ci95_deg": [-1.9, 0.7], "welch_p": 0.32},
                     "shifts": {"extended": {"mean_shift_deg": -0.6, "mean_shift_ci95_deg": [-1.9, 0.7], "welch_p": 0.32},
                                "shape_only": {"mean_shift_deg": -2.0, "mean_shift_ci95_deg": [-3.0, -1.0],
-                                              "welch_p": 0.001}}}
+                                              "welch_p": 0.001}},
+                    "parts": {"residual_sd_deg": 1.1, "df_resid": 20,
+                              "terms": {"shape": {"effect_deg": -0.8, "ci95_deg": [-2.2, 0.6], "p_value": 0.25}}}}
     write_json(tmp_path / "model_error" / "summary.json", s)
     text = "\n".join(report.model_error_section(tmp_path))
     reduced = text[text.index("reduced heap (chassis_diameter = 0.02, n_grains = 600"):]
@@ -281,6 +283,8 @@ def test_model_error_reduced_heap_shift_without_errors(tmp_path: Path) -> None:
     assert ("- Reduced heap: `extended` against `measured`, the whole extension (grain and inputs): mean shift "
             "-0.60°, Welch 95 % CI -1.90 to +0.70°, p = 0.32; the interval contains 0: no shift shown at these "
             "seeds.") in text
+    assert "residual sd 1.10°, 20 degrees of freedom" in reduced
+    assert "| shape | the extension's grain, at the measured inputs | -0.80 | -2.20 to +0.60° | 0.25 |" in reduced
     assert ("- Reduced heap: `shape_only` against `measured`, the grain's shape alone: mean shift -2.00°, Welch "
             "95 % CI -3.00 to -1.00°, p = 0.001; the interval excludes 0.") in text
 

@@ -798,6 +798,21 @@ def _variant_table(variants: dict[str, Any], target: float | None) -> list[str]:
     return lines
 
 
+def _parts_table(parts: dict[str, Any] | None) -> list[str]:
+    """The 2 x 2 fit of the model-error variants (``angle ~ shape * inputs``) as a table, or nothing."""
+    if not parts or not parts.get("terms"):
+        return []
+    meaning = {"shape": "the extension's grain, at the measured inputs",
+               "inputs": "the derived inputs, on the six-sphere grain",
+               "shape:inputs": "both together beyond the sum of the two"}
+    rows = [{"term": t, "meaning": meaning.get(t, t), "effect [°]": _fmt(x.get("effect_deg"), "+.2f"),
+             "95 % CI": _interval(x.get("ci95_deg"), "+.2f"), "p": _fmt(x.get("p_value"), ".3g")}
+            for t, x in parts["terms"].items()]
+    return ["", f"The 2 × 2 of grain and inputs (OLS `angle ~ shape * inputs`, 0/1 codes, pooled error: residual "
+                f"sd {_fmt(parts.get('residual_sd_deg'), '.2f')}°, {parts.get('df_resid')} degrees of freedom):", "",
+            md_table(pd.DataFrame(rows))]
+
+
 def _part_shifts(shifts: dict[str, Any], prefix: str) -> list[str]:
     """One line per variant's shift against ``measured``; with the 2 x 2 parts, what each part does."""
     what = {"extended": "the whole extension (grain and inputs)", "shape_only": "the grain's shape alone",
@@ -865,6 +880,7 @@ def model_error_section(results: Path) -> list[str]:
                          "finished runs each.")
         # the gain line above already gives the whole extension's shift
         lines += _part_shifts({k: x for k, x in (s.get("shifts") or {}).items() if not (g and k == "extended")}, "")
+        lines += _parts_table(s.get("parts"))
         reduced = s.get("reduced") or {}
         if reduced.get("variants"):
             geometry = ", ".join(f"{k} = {x}" for k, x in (reduced.get("settings") or {}).items())
@@ -874,6 +890,7 @@ def model_error_section(results: Path) -> list[str]:
                       "compared (that it carries over to the 50 mm heap is an assumption the full-size runs "
                       "above check):", "", *_variant_table(reduced["variants"], None), ""]
             lines += _part_shifts(reduced.get("shifts") or {}, "Reduced heap: ")
+            lines += _parts_table(reduced.get("parts"))
     for name, what in (("bench.md", "The bench tests before and after the extension"),
                        ("cause.md", "The cause, and its evidence")):
         f = folder / name
