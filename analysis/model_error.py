@@ -112,7 +112,7 @@ def variant_inputs(variant: str, results: Path, measured_csv: Path = MEASURED_CS
     if variant == "shape_only":
         return measured_factors(measured_csv), dict(ext["settings"]), f"{measured} on the extension's grain"
     if variant == "inputs_only":
-        return derived, {}, f"the extension's inputs ({ext['source']}) on the paper's six-sphere grain"
+        return derived, {}, "the extension's inputs (model_error/extension.json) on the paper's six-sphere grain"
     return derived, dict(ext["settings"]), str(ext["source"])
 
 
