@@ -428,16 +428,19 @@ def run_row(spec: RunSpec) -> dict[str, Any]:
     """
     folder = Path(spec.folder)
     folder.mkdir(parents=True, exist_ok=True)
-    moved = None
+    # The lock that checked the folder is the one the run inherits: never unlock and lock
+    # again.  A process that another thread forks in between holds a copy of the lock until
+    # it execs, and would make the second attempt find the row "busy" (seen under load).
     with folder_lock(folder) as fd:
         if fd is None:
             return _outcome(spec, status="failed", failure=BUSY)
         state = folder_state(folder, spec.resolved)
         if state == "done":
             return _outcome(spec, skipped=True, result=_read_json(folder / "result.json"))
-        if state == "stale":
-            moved = str(supersede(folder))
-    folder.mkdir(exist_ok=True)
+        if state != "stale":
+            return _outcome(spec, **_execute(spec, fd))
+        moved = str(supersede(folder))
+    folder.mkdir(exist_ok=True)  # a new directory: no copy of its lock can exist yet
     with folder_lock(folder) as fd:
         if fd is None:
             return _outcome(spec, status="failed", failure=BUSY, superseded=moved)

@@ -196,6 +196,31 @@ def test_a_row_being_run_elsewhere_is_not_started_twice(fake, tmp_path):
     assert cli(str(d), "--out", str(out), "--profile", "tiny").returncode == 0
 
 
+def test_a_process_forked_during_the_check_does_not_make_the_row_busy(fake, tmp_path, monkeypatch):
+    # What another thread's run start does: fork, so that the child holds a copy of every
+    # open descriptor -- the row's folder lock included -- until it execs.  Here the copy
+    # lives 2 s; a driver that unlocked after its check and locked again found the row busy.
+    children = []
+    real_state = driver.folder_state
+
+    def state_while_a_child_holds_copies(folder, resolved):
+        pid = os.fork()
+        if pid == 0:
+            time.sleep(2.0)
+            os._exit(0)
+        children.append(pid)
+        return real_state(folder, resolved)
+
+    monkeypatch.setattr(driver, "folder_state", state_while_a_child_holds_copies)
+    try:
+        result = driver.run_design(design(tmp_path, 1), tmp_path / "pb", driver.RunOptions(profile="tiny", workers=1))
+    finally:
+        for pid in children:
+            os.waitpid(pid, 0)
+    assert children and not result.failed
+    assert events(fake) == [("pb_01", "start")]
+
+
 BAD = [
     ("unknown symbol", {"add": ("M", 1)}, "'M' is an unknown factor symbol"),
     ("unknown column", {"add": ("colour", "red")}, "unknown column 'colour'"),
