@@ -4,8 +4,9 @@
 [--profile NAME] [--workers N] [--timeout S] [--set KEY=VALUE ...]`` runs the repose test at
 one point, K seeds, through the study driver (resumable): ``DIR/model_error/<variant>/`` on
 the paper's 50 mm chassis, ``DIR/model_error/reduced/<variant>/`` on the reduced heap of
-the fidelity studies (``params.REDUCED_HEAP``: 20 mm chassis, 600 grains, a tenth of the
-cost), where many seeds are affordable but only the shift between the variants carries over.
+the fidelity studies (``params.REDUCED_HEAP``: 20 mm chassis, 600 grains, about 1 % of the
+cost of a full-size run), where many seeds are affordable but only the shifts between the
+variants are compared.
 ``python -m analysis model-error summary [--results DIR] [--json]`` compares the variants.
 ``python -m analysis model-error derive [--spheres N] [--profile NAME] [--workers K]`` derives
 the extension's inputs from the virtual bench tests (``analysis/extension.py``) and
@@ -35,8 +36,9 @@ the difference of the means; ``shifts``: every other variant's mean against ``me
 each with its Welch interval; ``parts``, with all four variants at 2+ runs: the 2 x 2's
 OLS fit ``angle ~ shape * inputs`` (0/1 codes, pooled error), whose ``shape`` term is the
 grain's effect at the measured inputs, ``inputs`` the derived inputs' effect on the
-six-sphere grain and ``shape:inputs`` how far the two together differ from their sum.  Under ``reduced`` the same for the reduced heap, without
-errors (the measured angle belongs to the 50 mm chassis): the shifts alone.
+six-sphere grain and ``shape:inputs`` how far the two together differ from their sum.
+Under ``reduced`` the same for the reduced heap, without errors (the measured angle
+belongs to the 50 mm chassis): the shifts alone.
 """
 from __future__ import annotations
 
@@ -136,9 +138,9 @@ def run_variant(variant: str, args: argparse.Namespace) -> int:
     options = driver.run_options(args)
     options = driver.RunOptions(options.profile, options.workers, options.timeout_s, options.scheduler,
                                 {**settings, **options.overrides})
-    (out / "variant.json").write_text(json.dumps({"variant": variant, "heap": args.heap, "source": source,
-                                                  "factors": point, "settings": options.overrides,
-                                                  "profile": options.profile}, indent=1), encoding="utf-8")
+    driver.atomic_write(out / "variant.json", json.dumps({"variant": variant, "heap": args.heap, "source": source,
+                                                          "factors": point, "settings": options.overrides,
+                                                          "profile": options.profile}, indent=1))
     label = f"model_error/{variant}" if args.heap == "full" else f"model_error/reduced/{variant}"
     result = driver.run_design(out / "design.csv", out, options, label=label)
     print(driver.summary(result, label))
@@ -226,7 +228,7 @@ def welch_shift(a: np.ndarray, b: np.ndarray) -> dict[str, Any]:
 
 
 def summarize(results: Path, target: float) -> dict[str, Any]:
-    """Both variants' angles against the measured angle and the gain; the reduced heap's shift."""
+    """The variants' angles against the measured angle, shifts and gain; the reduced heap's shifts."""
     out: dict[str, Any] = {"target_deg": target, **compare(results, "full", target)}
     reduced = compare(results, "reduced", None)
     if reduced["variants"]:

@@ -846,8 +846,8 @@ def model_error_section(results: Path) -> list[str]:
     list of str
         Markdown lines from ``model_error/summary.json`` (a table per variant: runs,
         mean, sd, 95 % interval, error against the measured angle; each variant's inputs;
-        the gain with its Welch interval; the reduced heap's variants and shift if run), then
-        ``model_error/bench.md`` and
+        the gain with its Welch interval; every variant's shift and the 2 x 2 fit; the same
+        for the reduced heap if run, without errors), then ``model_error/bench.md`` and
         ``model_error/cause.md`` included if present.
     """
     r = _shown_path(results)
