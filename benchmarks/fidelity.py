@@ -10,9 +10,10 @@ groups is not seed noise of one of them):
 
 * ``modulus``: Young's modulus 390 (the paper's) / 100 / 20 / 5 / 2 MPa for quinoa, PLA
   at 6.03 times it as in Table 1, and 2 MPa with the rolling springs of 390 MPa grains
-  (``E2MPa_kr390``: the elastic roll before the rolling cap grows as the grains soften), at the paper's 0.20 T_R, on a *reduced heap* (``params.REDUCED_HEAP``: 20 mm
-  chassis 10 mm under the outlet, 600 grains; the heap holds ~200 grains instead of
-  ~3,000) -- full-size heaps at 390 MPa cost hours each.
+  (``E2MPa_kr390``: the elastic roll before the rolling cap grows as the grains soften),
+  at the paper's 0.20 T_R, on a *reduced heap* (``params.REDUCED_HEAP``: 20 mm chassis
+  10 mm under the outlet, 600 grains; the heap holds ~200 grains instead of ~3,000) --
+  full-size heaps at 390 MPa cost hours each.
 * ``timestep``: 0.20 (the paper's) against 0.35 and 0.50 of the Rayleigh time step, at
   the fast modulus, reduced heap.
 * ``paper_point``: the `fast` profile at the paper's calibrated point, four seeds: the

@@ -71,7 +71,6 @@ def test_each_pair_gets_its_own_coefficients() -> None:
     assert res["qq"][0]["betan"] > 1.5 * res["qp"][0]["betan"]
 
 
-@pytest.mark.yade
 def yade_json(code: str):
     """Run ``code`` under YADE's python (argv[1]: yade_scripts/) and return its last line's JSON."""
     cp = subprocess.run([str(YADE_PYTHON), "-c", code, str(YADE_SCRIPTS)], capture_output=True, text=True, timeout=300)
@@ -79,6 +78,7 @@ def yade_json(code: str):
     return json.loads(cp.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.yade
 def test_rolling_springs_from_other_moduli_equal_those_of_the_stiff_grains() -> None:
     # kr = 2.25 k_n (mu_r R*)^2 with k_n of the rolling moduli: a 2 MPa grain given the
     # 390 MPa rolling moduli has the 390 MPa grain's springs, and its own are softer

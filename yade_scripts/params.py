@@ -174,7 +174,7 @@ PROFILES: dict[str, dict[str, Any]] = {"paper": _PAPER, "fast": _FAST, "tiny": _
 
 # The reduced heap of the fidelity and model-error comparisons, set over any profile: the
 # `tiny` geometry (20 mm chassis 10 mm under the outlet, 24 mm funnel top), 600 grains.
-# Its angle is not the 50 mm chassis's: only differences between groups carry over.  With
+# Its angle is not the 50 mm chassis's: only differences between groups are compared.  With
 # the full 50 mm drop a 20 mm chassis holds no heap at the low point (4 of 975 grains stayed).
 REDUCED_HEAP: dict[str, Any] = {"chassis_diameter": 0.02, "outlet_height": 0.01,
                                 "funnel_top_diameter": 0.024, "n_grains": 600}
