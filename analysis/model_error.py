@@ -38,7 +38,9 @@ OLS fit ``angle ~ shape * inputs`` (0/1 codes, pooled error), whose ``shape`` te
 grain's effect at the measured inputs, ``inputs`` the derived inputs' effect on the
 six-sphere grain and ``shape:inputs`` how far the two together differ from their sum.
 Under ``reduced`` the same for the reduced heap, without errors (the measured angle
-belongs to the 50 mm chassis): the shifts alone.
+belongs to the 50 mm chassis): the shifts alone.  Each variant's ``grain`` (extents,
+sphericity, mass of the clump, from its first finished run) and ``measured_grain`` (the
+same quantities from the measured data) compare the grain itself.
 """
 from __future__ import annotations
 
@@ -181,6 +183,9 @@ def compare(results: Path, heap: str, target: float | None) -> dict[str, Any]:
         out["variants"][variant] = {**describe(a, target), "source": info["source"], "settings": info["settings"],
                                     "factors": info["factors"], "profile": info["profile"],
                                     "wall_time_s_median": float(ok["wall_time_s"].median())}
+        grain = grain_of(d / str(ok["run_id"].iloc[0]))
+        if grain:
+            out["variants"][variant]["grain"] = grain
     base = samples.get("measured")
     if base is not None and len(base) >= 2:
         out["shifts"] = {v: welch_shift(base, b) for v, b in samples.items() if v != "measured" and len(b) >= 2}
@@ -216,6 +221,45 @@ def split_parts(samples: dict[str, np.ndarray]) -> dict[str, Any] | None:
     return {"terms": terms, "residual_sd_deg": float(np.sqrt(fit.scale)), "df_resid": int(fit.df_resid)}
 
 
+# summary key -> quantity in measured.csv; the thousand-kernel weight [g] is one grain's mass [mg]
+MEASURED_GRAIN = {"length_mm": "grain_length", "width_mm": "grain_width", "thickness_mm": "grain_thickness",
+                  "sphericity": "sphericity", "mass_mg": "thousand_kernel_weight"}
+
+
+def grain_of(run: Path) -> dict[str, float] | None:
+    """The model grain of one finished run (its ``result.json``), None if the run has no grain record.
+
+    Returns
+    -------
+    dict or None
+        ``length_mm``, ``width_mm``, ``thickness_mm`` (the clump's extents, largest first),
+        ``sphericity`` ((L W T)^(1/3) / L, the formula that gives the paper's 0.85 from its
+        dimensions) and ``mass_mg`` (one grain).
+    """
+    path = run / "result.json"
+    if not path.is_file():
+        return None
+    r = json.loads(path.read_text(encoding="utf-8"))
+    extents, mass = r.get("grain_extents_mm"), r.get("grain_mass_kg")
+    if not extents or len(extents) != 3 or mass is None:
+        return None
+    length, width, thickness = sorted((float(x) for x in extents), reverse=True)
+    return {"length_mm": length, "width_mm": width, "thickness_mm": thickness,
+            "sphericity": (length * width * thickness) ** (1 / 3) / length, "mass_mg": float(mass) * 1e6}
+
+
+def measured_grain(measured_csv: Path) -> dict[str, float]:
+    """The measured grain in :func:`grain_of`'s keys; quantities the file lacks are left out."""
+    m = load_measured(measured_csv)
+    out = {}
+    for key, quantity in MEASURED_GRAIN.items():
+        try:
+            out[key] = lookup(m, quantity)
+        except InputError:
+            continue
+    return out
+
+
 def welch_shift(a: np.ndarray, b: np.ndarray) -> dict[str, Any]:
     """Mean of ``b`` minus mean of ``a`` [deg] with its Welch 95 % interval and p-value."""
     welch = stats.ttest_ind(b, a, equal_var=False)
@@ -227,9 +271,13 @@ def welch_shift(a: np.ndarray, b: np.ndarray) -> dict[str, Any]:
             "welch_p": float(welch.pvalue)}
 
 
-def summarize(results: Path, target: float) -> dict[str, Any]:
-    """The variants' angles against the measured angle, shifts and gain; the reduced heap's shifts."""
-    out: dict[str, Any] = {"target_deg": target, **compare(results, "full", target)}
+def summarize(results: Path, target: float, measured_csv: Path = MEASURED_CSV) -> dict[str, Any]:
+    """The variants' angles against the measured angle, shifts and gain; the reduced heap's shifts.
+
+    ``measured_grain`` holds the measured grain beside which each variant's ``grain`` is shown.
+    """
+    out: dict[str, Any] = {"target_deg": target, "measured_grain": measured_grain(measured_csv),
+                           **compare(results, "full", target)}
     reduced = compare(results, "reduced", None)
     if reduced["variants"]:
         out["reduced"] = {"settings": driver.params.REDUCED_HEAP, **reduced}
@@ -276,7 +324,7 @@ def main(args: argparse.Namespace) -> int:
     if args.action == "bench":
         return extension.check_main(args, measured_factors(args.measured))
     target = lookup(load_measured(args.measured), "repose_angle")
-    s = summarize(args.results, target)
+    s = summarize(args.results, target, args.measured)
     path = folder(args.results) / "summary.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     driver.atomic_write(path, json.dumps(s, indent=1))

@@ -146,3 +146,23 @@ def test_no_parts_without_all_four(tmp_path: Path) -> None:
     for name in ("measured", "shape_only", "extended"):
         write_variant(tmp_path, name, [30.0, 31.0], heap="reduced")
     assert "parts" not in M.summarize(tmp_path, 28.14)["reduced"]
+
+
+def test_grain_beside_the_measured_grain(tmp_path: Path) -> None:
+    write_variant(tmp_path, "measured", [30.0, 31.0])
+    run = M.variant_folder(tmp_path, "measured") / "measured_0"
+    run.mkdir()
+    # extents in any order; mass in kg
+    (run / "result.json").write_text(json.dumps({"grain_extents_mm": [1.1, 1.8, 1.7], "grain_mass_kg": 1.5e-6}))
+    s = M.summarize(tmp_path, 28.14)
+    g = s["variants"]["measured"]["grain"]
+    assert (g["length_mm"], g["width_mm"], g["thickness_mm"]) == (1.8, 1.7, 1.1)
+    assert g["sphericity"] == pytest.approx((1.8 * 1.7 * 1.1) ** (1 / 3) / 1.8) and g["mass_mg"] == pytest.approx(1.5)
+    # doe_tables/measured.csv: the paper's 1.803 x 1.711 x 1.150 mm, 0.85, 2.27-2.35 g per 1000 grains
+    assert s["measured_grain"] == pytest.approx({"length_mm": 1.803, "width_mm": 1.711, "thickness_mm": 1.150,
+                                                 "sphericity": 0.85, "mass_mg": 2.31})
+
+
+def test_run_without_grain_record_has_no_grain(tmp_path: Path) -> None:
+    write_variant(tmp_path, "measured", [30.0, 31.0])
+    assert "grain" not in M.summarize(tmp_path, 28.14)["variants"]["measured"]

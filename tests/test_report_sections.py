@@ -245,6 +245,25 @@ def test_model_error_table_gain_and_included_files(tmp_path: Path) -> None:
     assert "# not a heading" in text.splitlines()  # code fences untouched
 
 
+def test_model_error_grain_table_with_errors(tmp_path: Path) -> None:
+    write_model_error(tmp_path)
+    s = json.loads((tmp_path / "model_error" / "summary.json").read_text())
+    s["measured_grain"] = {"length_mm": 2.0, "mass_mg": 2.0}  # the file's other quantities missing
+    s["variants"]["measured"]["grain"] = {"length_mm": 1.8, "width_mm": 1.7, "mass_mg": 1.5}
+    write_json(tmp_path / "model_error" / "summary.json", s)
+    text = "\n".join(report.model_error_section(tmp_path))
+    assert "| quantity | measured | `measured` |" in text  # extended has no grain record: no column
+    assert "| length [mm] | 2.000 | 1.800 (-10.0 %) |" in text
+    assert "| width [mm] | – | 1.700 |" in text
+    assert "| thickness [mm] | – | – |" in text
+    assert "| 2.000 | 1.500 (-25.0 %) |" in text
+
+
+def test_model_error_without_grain_records_has_no_grain_table(tmp_path: Path) -> None:
+    write_model_error(tmp_path)
+    assert "The grain itself" not in "\n".join(report.model_error_section(tmp_path))
+
+
 def test_model_error_missing_says_not_run_yet(tmp_path: Path) -> None:
     text = "\n".join(report.model_error_section(tmp_path))
     assert "not run yet: `.venv/bin/python -m analysis model-error summary --results" in text

@@ -798,6 +798,29 @@ def _variant_table(variants: dict[str, Any], target: float | None) -> list[str]:
     return lines
 
 
+GRAIN_ROWS = (("length_mm", "length [mm]", ".3f"), ("width_mm", "width [mm]", ".3f"),
+              ("thickness_mm", "thickness [mm]", ".3f"), ("sphericity", "sphericity (L W T)^(1/3)/L [-]", ".3f"),
+              ("mass_mg", "mass of one grain [mg] (measured: thousand-kernel weight / 1000)", ".3f"))
+
+
+def _grain_table(measured: dict[str, Any], grains: dict[str, dict[str, Any]]) -> list[str]:
+    """The grain itself, measured against each variant's clump (error in % of the measured value), or nothing."""
+    if not grains:
+        return []
+    rows = []
+    for key, label, spec in GRAIN_ROWS:
+        m = _num(measured.get(key))
+        row: dict[str, Any] = {"quantity": label, "measured": _fmt(m, spec)}
+        for name, g in grains.items():
+            x = _num(g.get(key))
+            err = f" ({100 * (x - m) / m:+.1f} %)" if x is not None and m else ""
+            row[f"`{name}`"] = (_fmt(x, spec) or "–") + err
+        rows.append(row)
+    return ["", "The grain itself, measured against each variant's clump (`grain` in `model_error/summary.json`, "
+                "from each variant's first finished run; in brackets the error against the measured value):", "",
+            md_table(pd.DataFrame(rows))]
+
+
 def _parts_table(parts: dict[str, Any] | None) -> list[str]:
     """The 2 x 2 fit of the model-error variants (``angle ~ shape * inputs``) as a table, or nothing."""
     if not parts or not parts.get("terms"):
@@ -847,7 +870,8 @@ def model_error_section(results: Path) -> list[str]:
         Markdown lines from ``model_error/summary.json`` (a table per variant: runs,
         mean, sd, 95 % interval, error against the measured angle; each variant's inputs;
         the gain with its Welch interval; every variant's shift and the 2 x 2 fit; the same
-        for the reduced heap if run, without errors), then ``model_error/bench.md`` and
+        for the reduced heap if run, without errors; the grain's extents, sphericity and mass
+        beside the measured ones), then ``model_error/bench.md`` and
         ``model_error/cause.md`` included if present.
     """
     r = _shown_path(results)
@@ -891,6 +915,12 @@ def model_error_section(results: Path) -> list[str]:
                       "above check):", "", *_variant_table(reduced["variants"], None), ""]
             lines += _part_shifts(reduced.get("shifts") or {}, "Reduced heap: ")
             lines += _parts_table(reduced.get("parts"))
+        grains: dict[str, dict[str, Any]] = {}
+        for heap in (variants, reduced.get("variants") or {}):
+            for name, v in heap.items():
+                if v.get("grain") and name not in grains:
+                    grains[name] = v["grain"]
+        lines += _grain_table(s.get("measured_grain") or {}, grains)
     for name, what in (("bench.md", "The bench tests before and after the extension"),
                        ("cause.md", "The cause, and its evidence")):
         f = folder / name
