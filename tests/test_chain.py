@@ -65,7 +65,7 @@ def test_chain_runs_in_parts_and_restarts_without_repeating_runs(study):
     for p in study["runs"]:
         assert p.returncode == 0, p.stderr[-3000:]
     assert len(study["after_pb"]) == 13                     # stopped after the screening
-    assert "## 2. Steepest ascent\n\nNot run yet." in study["report_after_pb"]
+    assert "## 2. Steepest ascent\n\nNot run yet: `./run_all.sh --results" in study["report_after_pb"]
     pb_runs = {ln.split()[0] for ln in study["after_pb"]}
     later = [ln.split()[0] for ln in study["after_all"][13:]]
     assert not pb_runs & set(later) and len(later) == 6 + 15 + 3  # the restart ran only the later stages

@@ -319,7 +319,12 @@ def test_report_of_an_empty_results_folder(tmp_path: Path) -> None:
     text = report.build_report(tmp_path)
     positions = [text.index(h) for h in ("## Run costs", *SECTIONS)]
     assert positions == sorted(positions)  # after "Run costs", in this order
-    assert text.count("not run yet: `") == 6  # fidelity, profiles, calibrate, chain, benchmark, model error
+    # verify, fidelity, profiles, calibrate, chain, benchmark, model error
+    assert text.count("not run yet: `") == 7
+    for stage in ("pb", "steepest", "bbd"):  # the chain's stages name both commands
+        assert (f"Not run yet: `./run_all.sh --results {tmp_path}` runs it with the stages before it (this stage "
+                f"alone: `.venv/bin/python -m analysis stage {stage} --results {tmp_path}`).") in text
+    assert f"Verification: not run yet: `./run_all.sh --results {tmp_path}`" in text
 
 
 def test_report_with_only_the_side_studies(tmp_path: Path) -> None:

@@ -142,7 +142,7 @@ def figures_md(study_stage: dict, results: Path) -> list[str]:
 def pb_section(s: dict, factors: pd.DataFrame, results: Path) -> list[str]:
     resp, scr = s["responses"], s["analysis"]
     if resp is None or scr is None:
-        return ["Not run yet."]
+        return [stage_not_run("pb", results)]
     coded = [c for c in resp.columns if c in factors.index or c in ("J", "K", "L")]
     lines = ["Design and responses (analogue of Table 3; coded levels, −1/+1 = the factors table's low/high, "
              "J–L dummies):", "", md_table(_run_table(resp, ["run_id", *coded, "seed"])), ""]
@@ -170,7 +170,7 @@ def pb_section(s: dict, factors: pd.DataFrame, results: Path) -> list[str]:
 def steepest_section(s: dict, results: Path) -> list[str]:
     resp, st = s["responses"], s["analysis"]
     if resp is None or st is None:
-        return ["Not run yet."]
+        return [stage_not_run("steepest", results)]
     tab = _run_table(resp, ["run_id", "step", *st["parameters"]])
     rel = st["relative_error_pct"]
     tab.insert(len(st["parameters"]) + 3, "relative error [%]", [rel.get(str(k)) for k in resp["step"]])
@@ -205,7 +205,7 @@ def equation(model: dict, names: dict[str, str]) -> str:
 def bbd_section(s: dict, results: Path) -> list[str]:
     resp, r = s["responses"], s["analysis"]
     if resp is None or r is None:
-        return ["Not run yet."]
+        return [stage_not_run("bbd", results)]
     names = r["parameters"]
     lines = ["Design and responses (analogue of Table 6; actual values):", "",
              md_table(_run_table(resp, ["run_id", *r["factors"], *names.values()])), ""]
@@ -250,7 +250,7 @@ def verify_section(s: dict, study: dict, factors: pd.DataFrame, results: Path) -
                   "(`doe_tables/measured.csv`: inclined plane and drop tests):", "", md_table(cal), ""]
     resp, v = s["responses"], s["analysis"]
     if resp is None or v is None:
-        return lines + ["Verification: not run yet."]
+        return lines + [stage_not_run("verify", results, "Verification: not run yet")]
     tab = _run_table(resp, ["run_id", "seed"])
     tab.insert(2, "relative error [%]", v["relative_errors_pct"])
     paper_mean = float(np.mean(PAPER["verification"]))
@@ -446,6 +446,13 @@ def not_run(command: str, what: str = "") -> str:
         One markdown line.
     """
     return f"{what}not run yet: `{command}`"
+
+
+def stage_not_run(stage: str, results: Path, what: str = "Not run yet") -> str:
+    """The line of a chain stage that has not run: the command of the whole chain and of the stage alone."""
+    r = _shown_path(results)
+    return (f"{what}: `./run_all.sh --results {r}` runs it with the stages before it (this stage alone: "
+            f"`.venv/bin/python -m analysis stage {stage} --results {r}`).")
 
 
 def include_markdown(path: Path, shift: int = 2) -> list[str]:
