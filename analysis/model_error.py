@@ -331,6 +331,9 @@ def main(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(s, indent=1))
         return 0
+    if not s["variants"] and not s.get("reduced"):
+        print(f"no variant has finished runs under {folder(args.results)} "
+              "(python -m analysis model-error run VARIANT first)")
     for name, v in s["variants"].items():
         print(f"{name:9s} angle {v['mean_deg']:.2f} ± {v['sd_deg']:.2f} deg (n = {v['n']}), "
               f"error {v['error_deg']:+.2f} deg ({v['error_pct']:+.1f} %)")
