@@ -15,6 +15,10 @@ any other column
     A condition variable (e.g. ``moisture_pct``, ``chassis_diameter_mm``),
     except those passed to ``--ignore``. A column present in only one file is
     taken from that file; where both have it, they must agree for every id.
+    A column in one file only whose value differs between the replicate rows
+    of an id (the seed of each simulation, a run number) describes the run,
+    not the condition: it is dropped and named under ``per_run_columns``. A
+    column in both files must agree between an id's replicate rows.
     Conditions must be numbers (or the same text for every id, then a
     constant) unless an encoding is given: ``--encode
     COL=a:0,b:1`` maps the text levels to numbers (every level must be mapped),
@@ -684,24 +688,8 @@ def parse_encoding(spec: str) -> tuple[str, str | dict[str, float]]:
     return column, mapping
 
 
-def read_table(path: Path | str, role: str, ignore: tuple[str, ...] = ()) -> pd.DataFrame:
-    """Read one input file, check it and average replicate rows.
-
-    Parameters
-    ----------
-    path
-        CSV with ``condition_id``, ``value`` and condition columns.
-    role
-        ``"measured"`` or ``"simulated"`` (for messages).
-    ignore
-        Columns to drop.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per ``condition_id``: the conditions as text (stripped),
-        ``value`` as float, ``n_rows`` the number of rows averaged.
-    """
+def _read_raw(path: Path | str, role: str, ignore: tuple[str, ...] = ()) -> pd.DataFrame:
+    """One input file as checked text cells (``value`` as float), every row kept."""
     path = Path(path)
     try:
         raw = pd.read_csv(path, dtype=str, keep_default_na=False)
@@ -726,8 +714,7 @@ def read_table(path: Path | str, role: str, ignore: tuple[str, ...] = ()) -> pd.
             f"--{role} {path}: column '{VALUE}', line {row + 2} ({ID} {raw[ID].iloc[row]}): "
             f"{raw[VALUE].iloc[row]!r} is not a number"
         )
-    conditions = [c for c in raw.columns if c not in (ID, VALUE)]
-    for col in conditions:
+    for col in (c for c in raw.columns if c not in (ID, VALUE)):
         empty = raw[col] == ""
         if empty.any():
             row = int(np.flatnonzero(empty.to_numpy())[0])
@@ -736,19 +723,72 @@ def read_table(path: Path | str, role: str, ignore: tuple[str, ...] = ()) -> pd.
                 "empty condition; fill it in or pass --ignore " + col
             )
     raw[VALUE] = values.astype(float)
-    rows = []
-    for cid, group in raw.groupby(ID, sort=False):
-        for col in conditions:
-            if not _same_values(group[col].tolist()):
-                raise InputError(
-                    f"--{role} {path}: {ID} {cid}: replicate rows disagree in column '{col}' "
-                    f"({', '.join(sorted(set(group[col])))})"
-                )
-        row = {ID: cid, **{c: group[c].iloc[0] for c in conditions}}
-        row[VALUE] = float(group[VALUE].mean())
-        row["n_rows"] = len(group)
-        rows.append(row)
-    return pd.DataFrame(rows, columns=[ID, *conditions, VALUE, "n_rows"])
+    return raw
+
+
+def _collapse(raw: pd.DataFrame, role: str, path: Path | str, per_run: frozenset[str]) -> tuple[pd.DataFrame, list[str]]:
+    """Average the replicate rows of each condition; (table, the ``per_run`` columns dropped).
+
+    A column whose value differs between the replicate rows of one condition is not a
+    condition of it. If it is in ``per_run`` (a column the other file lacks, such as the
+    seed of each simulation) it is dropped; otherwise the file is refused.
+    """
+    columns = [c for c in raw.columns if c not in (ID, VALUE)]
+    groups = list(raw.groupby(ID, sort=False))
+    dropped = []
+    for col in columns:
+        differs = next((cid for cid, g in groups if not _same_values(g[col].tolist())), None)
+        if differs is None:
+            continue
+        if col in per_run:
+            dropped.append(col)
+            continue
+        cells = raw.loc[raw[ID] == differs, col]
+        raise InputError(
+            f"--{role} {path}: {ID} {differs}: replicate rows disagree in column '{col}' "
+            f"({', '.join(sorted(set(cells)))}); if it is not a condition, pass --ignore {col}"
+        )
+    conditions = [c for c in columns if c not in dropped]
+    rows = [{ID: cid, **{c: g[c].iloc[0] for c in conditions}, VALUE: float(g[VALUE].mean()), "n_rows": len(g)}
+            for cid, g in groups]
+    return pd.DataFrame(rows, columns=[ID, *conditions, VALUE, "n_rows"]), dropped
+
+
+def read_table(path: Path | str, role: str, ignore: tuple[str, ...] = ()) -> pd.DataFrame:
+    """Read one input file, check it and average replicate rows.
+
+    Parameters
+    ----------
+    path
+        CSV with ``condition_id``, ``value`` and condition columns.
+    role
+        ``"measured"`` or ``"simulated"`` (for messages).
+    ignore
+        Columns to drop.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per ``condition_id``: the conditions as text (stripped),
+        ``value`` as float, ``n_rows`` the number of rows averaged.
+    """
+    return _collapse(_read_raw(path, role, ignore), role, path, frozenset())[0]
+
+
+def read_pair(
+    measured: Path | str, simulated: Path | str, ignore: tuple[str, ...] = ()
+) -> tuple[pd.DataFrame, pd.DataFrame, dict[str, list[str]]]:
+    """Both input files as :func:`read_table` reads them, with per-run columns dropped.
+
+    A column in one file only whose value differs between the replicate rows of a
+    condition (a seed, a run number, a date) describes the run, not the condition: it is
+    dropped and named in the third item, ``{"measured": [...], "simulated": [...]}``.
+    """
+    m_raw = _read_raw(measured, "measured", ignore)
+    s_raw = _read_raw(simulated, "simulated", ignore)
+    m, m_dropped = _collapse(m_raw, "measured", measured, frozenset(m_raw.columns) - frozenset(s_raw.columns))
+    s, s_dropped = _collapse(s_raw, "simulated", simulated, frozenset(s_raw.columns) - frozenset(m_raw.columns))
+    return m, s, {"measured": m_dropped, "simulated": s_dropped}
 
 
 def _same_values(cells: list[str]) -> bool:
@@ -924,6 +964,10 @@ def format_summary(result: dict) -> str:
         lines.append("untestable (aliased or too few conditions): " + ", ".join(result["untestable"]))
     if result["constant_conditions"]:
         lines.append("conditions that do not vary (not tested): " + ", ".join(result["constant_conditions"]))
+    for role, cols in (result.get("per_run_columns") or {}).items():
+        if cols:
+            lines.append(f"not conditions (they differ between the replicate rows of a condition, {role} file only; "
+                         f"dropped): {', '.join(cols)}")
     unmatched = result.get("unmatched", {})
     for key, ids in unmatched.items():
         if ids:
@@ -935,11 +979,11 @@ def main(args: argparse.Namespace) -> int:
     """Run the study on two files and print the result."""
     encodings = dict(parse_encoding(spec) for spec in args.encode)
     ignore = tuple(args.ignore)
-    measured = read_table(args.measured, "measured", ignore)
-    simulated = read_table(args.simulated, "simulated", ignore)
+    measured, simulated, per_run = read_pair(args.measured, args.simulated, ignore)
     table, conditions, sources, unmatched = join_tables(measured, simulated, encodings)
     result = analyse(table, conditions, args.alpha, sources)
     result["unmatched"] = unmatched
+    result["per_run_columns"] = per_run
     if args.json:
         print(json.dumps(_jsonable(result), indent=2))
     else:

@@ -228,6 +228,34 @@ def test_replicate_rows_are_averaged(tmp_path: Path) -> None:
     assert table["n_rows"].tolist() == [2, 1]
 
 
+def test_cli_seeds_of_replicate_simulations_are_not_conditions(files: tuple[Path, Path], tmp_path: Path) -> None:
+    """Three seeds per condition in the simulated file: the seed column is dropped, the values averaged."""
+    m, s = files
+    sim = pd.read_csv(s)
+    reps = pd.concat([sim.assign(seed=k, value=sim["value"] + d) for k, d in ((1, -0.2), (2, 0.0), (3, 0.2))])
+    base = _run("--measured", m, "--simulated", s, "--encode", "surface=onehot", "--json")
+    proc = _run("--measured", m, "--simulated", _write(tmp_path / "reps.csv", reps), "--encode", "surface=onehot",
+                "--json")
+    assert base.returncode == 0 and proc.returncode == 0, proc.stderr
+    a, b = json.loads(base.stdout), json.loads(proc.stdout)
+    assert b["per_run_columns"] == {"measured": [], "simulated": ["seed"]}
+    # the mean of the seeds is the original file
+    assert b["bias"] == pytest.approx(a["bias"])
+    assert [(c["variable"], c["form"]) for c in b["causes"]] == [(c["variable"], c["form"]) for c in a["causes"]]
+    assert [c["effect"] for c in b["causes"]] == pytest.approx([c["effect"] for c in a["causes"]])
+
+
+def test_cli_replicates_disagreeing_on_a_shared_condition(files: tuple[Path, Path], tmp_path: Path) -> None:
+    """A column in both files that differs between one condition's rows is an error, not dropped."""
+    m, s = files
+    sim = pd.read_csv(s).assign(moisture_pct=pd.read_csv(m)["moisture_pct"])
+    reps = pd.concat([sim, sim.assign(moisture_pct=sim["moisture_pct"] + 1.0)])
+    _assert_one_line_error(
+        _run("--measured", m, "--simulated", _write(tmp_path / "reps.csv", reps), "--encode", "surface=onehot"),
+        "replicate rows disagree", "'moisture_pct'", "--ignore moisture_pct",
+    )
+
+
 # ----------------------------------------------------------------------------- measured data
 
 
