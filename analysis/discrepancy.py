@@ -2,6 +2,10 @@
 
 ``python -m analysis discrepancy --measured M.csv --simulated S.csv [--alpha 0.05] [--json]``
 
+``--quantity Q [--pair P]``: ``M.csv`` is in the measured-data format of
+``doe_tables/measured.csv`` (``analysis/measured.py``, e.g. a lab's own series at several
+conditions); its rows of quantity Q are taken, ``measurement_id`` as ``condition_id``.
+
 Inputs
 ------
 Two CSV files, one row per condition (rows repeating a ``condition_id`` are
@@ -106,6 +110,7 @@ from scipy import stats
 from statsmodels.stats.multitest import multipletests
 
 from analysis.errors import InputError
+from analysis.measured import condition_table, load_measured
 
 ID = "condition_id"
 VALUE = "value"
@@ -688,16 +693,31 @@ def parse_encoding(spec: str) -> tuple[str, str | dict[str, float]]:
     return column, mapping
 
 
-def _read_raw(path: Path | str, role: str, ignore: tuple[str, ...] = ()) -> pd.DataFrame:
-    """One input file as checked text cells (``value`` as float), every row kept."""
+def _read_raw(
+    path: Path | str, role: str, ignore: tuple[str, ...] = (), quantity: str | None = None, pair: str | None = None
+) -> pd.DataFrame:
+    """One input file as checked text cells (``value`` as float), every row kept.
+
+    With ``quantity`` the file is in the measured-data format (``analysis/measured.py``)
+    and its rows of that quantity (and ``pair``, if given) are taken, ``measurement_id``
+    as ``condition_id``.
+    """
     path = Path(path)
-    try:
-        raw = pd.read_csv(path, dtype=str, keep_default_na=False)
-    except FileNotFoundError as exc:
-        raise InputError(f"--{role} {path}: no such file") from exc
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise InputError(f"--{role} {path}: cannot read as CSV ({exc})") from exc
-    raw.columns = [c.strip() for c in raw.columns]
+    if quantity is not None:
+        series = condition_table(load_measured(path), quantity, pair)
+        raw = series.astype(object).where(series.notna(), "").astype(str)
+    else:
+        try:
+            raw = pd.read_csv(path, dtype=str, keep_default_na=False)
+        except FileNotFoundError as exc:
+            raise InputError(f"--{role} {path}: no such file") from exc
+        except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+            raise InputError(f"--{role} {path}: cannot read as CSV ({exc})") from exc
+        raw.columns = [c.strip() for c in raw.columns]
+        if ID not in raw.columns and {"measurement_id", "quantity"} <= set(raw.columns):
+            quantities = ", ".join(dict.fromkeys(raw["quantity"].str.strip()))
+            raise InputError(f"--{role} {path}: a measured-data file (measurement_id, quantity, ...); pass "
+                             f"--quantity Q [--pair P] to take one series of it (quantities: {quantities})")
     raw = raw.drop(columns=[c for c in ignore if c in raw.columns])
     for col in (ID, VALUE):
         if col not in raw.columns:
@@ -776,15 +796,18 @@ def read_table(path: Path | str, role: str, ignore: tuple[str, ...] = ()) -> pd.
 
 
 def read_pair(
-    measured: Path | str, simulated: Path | str, ignore: tuple[str, ...] = ()
+    measured: Path | str, simulated: Path | str, ignore: tuple[str, ...] = (),
+    quantity: str | None = None, pair: str | None = None,
 ) -> tuple[pd.DataFrame, pd.DataFrame, dict[str, list[str]]]:
     """Both input files as :func:`read_table` reads them, with per-run columns dropped.
 
     A column in one file only whose value differs between the replicate rows of a
     condition (a seed, a run number, a date) describes the run, not the condition: it is
     dropped and named in the third item, ``{"measured": [...], "simulated": [...]}``.
+    With ``quantity`` (and ``pair``) the measured file is in the measured-data format
+    and one series of it is taken (see :func:`_read_raw`).
     """
-    m_raw = _read_raw(measured, "measured", ignore)
+    m_raw = _read_raw(measured, "measured", ignore, quantity, pair)
     s_raw = _read_raw(simulated, "simulated", ignore)
     m, m_dropped = _collapse(m_raw, "measured", measured, frozenset(m_raw.columns) - frozenset(s_raw.columns))
     s, s_dropped = _collapse(s_raw, "simulated", simulated, frozenset(s_raw.columns) - frozenset(m_raw.columns))
@@ -912,6 +935,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--ignore", action="append", default=[], metavar="COL",
         help="column that is not a condition (e.g. sd, note); repeatable",
     )
+    parser.add_argument(
+        "--quantity", metavar="Q",
+        help="the measured file is in the measured-data format (doe_tables/measured.csv): take its rows of "
+             "quantity Q, measurement_id as condition_id",
+    )
+    parser.add_argument("--pair", metavar="P", help="with --quantity: only the rows of this pair, e.g. quinoa-PLA")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
@@ -979,7 +1008,9 @@ def main(args: argparse.Namespace) -> int:
     """Run the study on two files and print the result."""
     encodings = dict(parse_encoding(spec) for spec in args.encode)
     ignore = tuple(args.ignore)
-    measured, simulated, per_run = read_pair(args.measured, args.simulated, ignore)
+    if args.pair is not None and args.quantity is None:
+        raise InputError("--pair: only with --quantity (a measured-data file)")
+    measured, simulated, per_run = read_pair(args.measured, args.simulated, ignore, args.quantity, args.pair)
     table, conditions, sources, unmatched = join_tables(measured, simulated, encodings)
     result = analyse(table, conditions, args.alpha, sources)
     result["unmatched"] = unmatched

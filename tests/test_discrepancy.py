@@ -331,3 +331,38 @@ def test_measured_format_takes_a_lab_series(tmp_path: Path) -> None:
         ID, "method", "chassis_diameter_mm", "moisture_pct", "cond_fill_mass_g", "value",
     ]
     assert len(series) == 6 and series["cond_fill_mass_g"].dtype == float
+
+
+def _lab_series(tmp_path: Path, seed: int) -> tuple[Path, Path]:
+    """A lab's repose angles at 5 chassis diameters x 4 moistures in the measured-data format, and
+    simulations (two seeds each) that follow the chassis but miss a planted +0.25 deg per % moisture."""
+    rng = np.random.default_rng(seed)
+    rows, sims = [], []
+    for d in (40, 50, 60, 70, 80):
+        for w in (8, 10, 12, 14):
+            mid, true = f"r{d}_{w}", 27.0 + 0.03 * (d - 60) + rng.normal(0.0, NOISE_SD)
+            rows.append({"measurement_id": mid, "quantity": "repose_angle", "test": "repose_test", "pair": "quinoa",
+                         "method": "injection", "chassis_diameter_mm": d, "moisture_pct": w,
+                         "value": true + 0.25 * (w - 11), "unit": "deg", "spread": "", "n_repeats": 5,
+                         "source": "lab"})
+            sims += [{ID: mid, "seed": k, "value": true + rng.normal(0.0, 0.2)} for k in (1, 2)]
+    return _write(tmp_path / "lab.csv", pd.DataFrame(rows)), _write(tmp_path / "sim.csv", pd.DataFrame(sims))
+
+
+def test_cli_takes_a_series_of_the_measured_data_format(tmp_path: Path) -> None:
+    m, s = _lab_series(tmp_path, 4)
+    proc = _run("--measured", m, "--simulated", s, "--quantity", "repose_angle", "--json")
+    assert proc.returncode == 0, proc.stderr
+    r = json.loads(proc.stdout)
+    assert r["n"] == 20 and r["per_run_columns"] == {"measured": [], "simulated": ["seed"]}
+    assert [(c["variable"], c["form"]) for c in r["causes"]] == [("moisture_pct", "linear")]
+    assert r["causes"][0]["effect"] == pytest.approx(0.25, abs=0.05)
+    assert r["gain"]["cv_rmse_after"] < 0.5 * r["gain"]["cv_rmse_before"]
+
+
+def test_cli_measured_data_format_needs_a_quantity(tmp_path: Path) -> None:
+    m, s = _lab_series(tmp_path, 4)
+    _assert_one_line_error(_run("--measured", m, "--simulated", s), "--quantity", "repose_angle")
+    _assert_one_line_error(_run("--measured", m, "--simulated", s, "--quantity", "restitution"),
+                           "no rows of restitution")
+    _assert_one_line_error(_run("--measured", m, "--simulated", s, "--pair", "quinoa"), "--pair", "--quantity")
