@@ -248,13 +248,12 @@ def grain_of(run: Path) -> dict[str, float] | None:
             "sphericity": (length * width * thickness) ** (1 / 3) / length, "mass_mg": float(mass) * 1e6}
 
 
-def measured_grain(measured_csv: Path) -> dict[str, float]:
-    """The measured grain in :func:`grain_of`'s keys; quantities the file lacks are left out."""
-    m = load_measured(measured_csv)
+def measured_grain(measured: pd.DataFrame) -> dict[str, float]:
+    """The measured grain (a :func:`load_measured` table) in :func:`grain_of`'s keys; quantities it lacks are left out."""
     out = {}
     for key, quantity in MEASURED_GRAIN.items():
         try:
-            out[key] = lookup(m, quantity)
+            out[key] = lookup(measured, quantity)
         except InputError:
             continue
     return out
@@ -271,12 +270,15 @@ def welch_shift(a: np.ndarray, b: np.ndarray) -> dict[str, Any]:
             "welch_p": float(welch.pvalue)}
 
 
-def summarize(results: Path, target: float, measured_csv: Path = MEASURED_CSV) -> dict[str, Any]:
+def summarize(results: Path, target: float, measured: pd.DataFrame | None = None) -> dict[str, Any]:
     """The variants' angles against the measured angle, shifts and gain; the reduced heap's shifts.
 
-    ``measured_grain`` holds the measured grain beside which each variant's ``grain`` is shown.
+    ``measured_grain`` holds the measured grain (from ``measured``, a :func:`load_measured`
+    table; default ``doe_tables/measured.csv``) beside which each variant's ``grain`` is shown.
     """
-    out: dict[str, Any] = {"target_deg": target, "measured_grain": measured_grain(measured_csv),
+    if measured is None:
+        measured = load_measured(MEASURED_CSV)
+    out: dict[str, Any] = {"target_deg": target, "measured_grain": measured_grain(measured),
                            **compare(results, "full", target)}
     reduced = compare(results, "reduced", None)
     if reduced["variants"]:
@@ -323,8 +325,8 @@ def main(args: argparse.Namespace) -> int:
         return extension.main(args, measured_factors(args.measured))
     if args.action == "bench":
         return extension.check_main(args, measured_factors(args.measured))
-    target = lookup(load_measured(args.measured), "repose_angle")
-    s = summarize(args.results, target, args.measured)
+    measured = load_measured(args.measured)
+    s = summarize(args.results, lookup(measured, "repose_angle"), measured)
     path = folder(args.results) / "summary.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     driver.atomic_write(path, json.dumps(s, indent=1))
