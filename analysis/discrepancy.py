@@ -111,6 +111,7 @@ from statsmodels.stats.multitest import multipletests
 
 from analysis.errors import InputError
 from analysis.measured import condition_table, load_measured
+from analysis.tables import jsonable
 
 ID = "condition_id"
 VALUE = "value"
@@ -944,19 +945,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
-def _jsonable(obj: object) -> object:
-    """Replace NaN/inf by None and numpy scalars by Python ones."""
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    return obj
-
-
 def format_summary(result: dict) -> str:
     """Readable text of an :func:`analyse` result."""
     g = result["gain"]
@@ -1016,7 +1004,7 @@ def main(args: argparse.Namespace) -> int:
     result["unmatched"] = unmatched
     result["per_run_columns"] = per_run
     if args.json:
-        print(json.dumps(_jsonable(result), indent=2))
+        print(json.dumps(jsonable(result), indent=2, allow_nan=False))
     else:
         print(format_summary(result))
     return 0

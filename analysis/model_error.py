@@ -59,7 +59,7 @@ from analysis import designs, driver, extension
 from analysis.errors import InputError
 from analysis.measured import load_measured, lookup
 from analysis.paths import FACTORS_CSV, MEASURED_CSV, RESULTS
-from analysis.tables import read_factors
+from analysis.tables import jsonable, read_factors
 
 VARIANTS = ("measured", "extended", "shape_only", "inputs_only")
 HEAPS = ("full", "reduced")
@@ -329,15 +329,17 @@ def main(args: argparse.Namespace) -> int:
     s = summarize(args.results, lookup(measured, "repose_angle"), measured)
     path = folder(args.results) / "summary.json"
     path.parent.mkdir(parents=True, exist_ok=True)
-    driver.atomic_write(path, json.dumps(s, indent=1))
+    # strict JSON: the sd and interval of a single run are null, not NaN
+    text = json.dumps(jsonable(s), indent=1, allow_nan=False)
+    driver.atomic_write(path, text)
     if args.json:
-        print(json.dumps(s, indent=1))
+        print(text)
         return 0
     if not s["variants"] and not s.get("reduced"):
         print(f"no variant has finished runs under {folder(args.results)} "
               "(python -m analysis model-error run VARIANT first)")
     for name, v in s["variants"].items():
-        print(f"{name:9s} angle {v['mean_deg']:.2f} ± {v['sd_deg']:.2f} deg (n = {v['n']}), "
+        print(f"{name:9s} angle {v['mean_deg']:.2f} ± {spread(v)} deg (n = {v['n']}), "
               f"error {v['error_deg']:+.2f} deg ({v['error_pct']:+.1f} %)")
     if "gain" in s:
         g = s["gain"]
@@ -346,7 +348,7 @@ def main(args: argparse.Namespace) -> int:
         print(f"{name} against measured: {shift(g)}")
     reduced = s.get("reduced", {})
     for name, v in reduced.get("variants", {}).items():
-        print(f"reduced heap: {name:11s} angle {v['mean_deg']:.2f} ± {v['sd_deg']:.2f} deg (n = {v['n']})")
+        print(f"reduced heap: {name:11s} angle {v['mean_deg']:.2f} ± {spread(v)} deg (n = {v['n']})")
     for name, g in reduced.get("shifts", {}).items():
         print(f"reduced heap: {name} against measured: {shift(g)}")
     for heap, where in ((s, ""), (reduced, "reduced heap: ")):
@@ -354,6 +356,12 @@ def main(args: argparse.Namespace) -> int:
             print(f"{where}2 x 2 term {term}: {t['effect_deg']:+.2f} deg, 95 % CI [{t['ci95_deg'][0]:+.2f}, "
                   f"{t['ci95_deg'][1]:+.2f}], p = {t['p_value']:.3g}")
     return 0
+
+
+def spread(variant: dict[str, Any]) -> str:
+    """A variant's run-to-run sd [deg] as text; '–' for a single run."""
+    sd = variant["sd_deg"]
+    return f"{sd:.2f}" if math.isfinite(sd) else "–"
 
 
 def shift(gain: dict[str, Any]) -> str:

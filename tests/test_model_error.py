@@ -5,6 +5,7 @@ and its Welch interval are checked against a hand computation.
 """
 from __future__ import annotations
 
+import argparse
 import json
 import math
 from pathlib import Path
@@ -166,3 +167,15 @@ def test_grain_beside_the_measured_grain(tmp_path: Path) -> None:
 def test_run_without_grain_record_has_no_grain(tmp_path: Path) -> None:
     write_variant(tmp_path, "measured", [30.0, 31.0])
     assert "grain" not in M.summarize(tmp_path, 28.14)["variants"]["measured"]
+
+
+def test_single_run_summary_is_strict_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # one finished run has no sd: the file must hold null (NaN is not JSON) and the text a dash
+    write_variant(tmp_path, "measured", [30.0])
+    args = argparse.Namespace(action="summary", results=tmp_path, measured=M.MEASURED_CSV, json=False)
+    assert M.main(args) == 0
+    assert "30.00 ± – deg (n = 1)" in capsys.readouterr().out
+    text = (M.folder(tmp_path) / "summary.json").read_text()
+    s = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))
+    v = s["variants"]["measured"]
+    assert v["sd_deg"] is None and v["ci95_deg"] == [None, None] and v["error_deg"] == pytest.approx(1.86)
