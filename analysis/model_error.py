@@ -198,6 +198,14 @@ def compare(results: Path, heap: str, target: float | None) -> dict[str, Any]:
                     "abs_error_reduction_deg": abs(float(a.mean()) - target) - abs(float(b.mean()) - target),
                     **gain}
         out["gain"] = gain
+    elif target is not None and "measured" in samples and "extended" in samples:
+        # a point value while a variant has a single run: no interval can be formed yet
+        a, b = samples["measured"], samples["extended"]
+        before, after = abs(float(a.mean()) - target), abs(float(b.mean()) - target)
+        out["gain_provisional"] = {"n_measured": len(a), "n_extended": len(b),
+                                   "abs_error_before_deg": before, "abs_error_after_deg": after,
+                                   "abs_error_reduction_deg": before - after,
+                                   "mean_shift_deg": float(b.mean() - a.mean())}
     parts = split_parts(samples)
     if parts:
         out["parts"] = parts
@@ -344,6 +352,11 @@ def main(args: argparse.Namespace) -> int:
     if "gain" in s:
         g = s["gain"]
         print(f"gain: |error| {g['abs_error_before_deg']:.2f} -> {g['abs_error_after_deg']:.2f} deg")
+    elif "gain_provisional" in s:
+        g = s["gain_provisional"]
+        print(f"gain so far ({g['n_measured']} and {g['n_extended']} runs, no interval before 2 each): "
+              f"|error| {g['abs_error_before_deg']:.2f} -> {g['abs_error_after_deg']:.2f} deg, "
+              f"shift {g['mean_shift_deg']:+.2f} deg")
     for name, g in s.get("shifts", {}).items():
         print(f"{name} against measured: {shift(g)}")
     reduced = s.get("reduced", {})

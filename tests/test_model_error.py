@@ -51,6 +51,19 @@ def test_one_variant_alone_has_no_gain(tmp_path: Path) -> None:
     assert "gain" not in s and s["variants"]["measured"]["n"] == 2
 
 
+def test_single_runs_give_a_point_gain_without_interval(tmp_path: Path) -> None:
+    write_variant(tmp_path, "measured", [30.0])
+    write_variant(tmp_path, "extended", [27.5, 28.5])   # mean 28.0
+    s = M.summarize(tmp_path, 28.14)
+    assert "gain" not in s and "shifts" not in s
+    assert s["gain_provisional"] == pytest.approx({"n_measured": 1, "n_extended": 2, "abs_error_before_deg": 1.86,
+                                                   "abs_error_after_deg": 0.14, "abs_error_reduction_deg": 1.72,
+                                                   "mean_shift_deg": -2.0})
+    write_variant(tmp_path, "measured", [31.0], heap="reduced")
+    write_variant(tmp_path, "extended", [29.0], heap="reduced")
+    assert "gain_provisional" not in M.summarize(tmp_path, 28.14)["reduced"]   # no target, no error there
+
+
 def test_measured_inputs_come_from_measured_csv() -> None:
     f = M.measured_factors()
     assert (f["mu_s_qq"], f["mu_s_qp"], f["mu_r_qq"], f["mu_r_qp"]) == (0.468, 0.545, 0.141, 0.124)

@@ -281,6 +281,20 @@ def test_model_error_one_variant_no_gain(tmp_path: Path) -> None:
     assert "Gain of the extension: needs both variants" in text
 
 
+def test_model_error_single_runs_point_gain(tmp_path: Path) -> None:
+    write_model_error(tmp_path)
+    s = json.loads((tmp_path / "model_error" / "summary.json").read_text())
+    del s["gain"]
+    s["gain_provisional"] = {"n_measured": 1, "n_extended": 1, "abs_error_before_deg": 1.86,
+                             "abs_error_after_deg": 0.03, "abs_error_reduction_deg": 1.83, "mean_shift_deg": -1.89}
+    (tmp_path / "model_error" / "summary.json").write_text(json.dumps(s))
+    text = "\n".join(report.model_error_section(tmp_path))
+    assert ("Gain of the extension so far, a point value from 1 `measured` and 1 `extended` finished runs (no "
+            "interval before both have at least 2): |error| 1.86° → 0.03° (reduction +1.83°), mean shift -1.89°."
+            ) in text
+    assert "needs both variants" not in text
+
+
 def test_model_error_reduced_heap_shift_without_errors(tmp_path: Path) -> None:
     write_model_error(tmp_path)
     s = json.loads((tmp_path / "model_error" / "summary.json").read_text())

@@ -906,6 +906,14 @@ def model_error_section(results: Path) -> list[str]:
             lines.append(f"Gain of the extension: |error| {_fmt(g.get('abs_error_before_deg'), '.2f')}° → "
                          f"{_fmt(g.get('abs_error_after_deg'), '.2f')}° (reduction "
                          f"{_fmt(g.get('abs_error_reduction_deg'), '+.2f')}°); {_shift_text(g)}.")
+        elif s.get("gain_provisional"):
+            p = s["gain_provisional"]
+            lines.append(f"Gain of the extension so far, a point value from {p.get('n_measured')} `measured` and "
+                         f"{p.get('n_extended')} `extended` finished runs (no interval before both have at least 2): "
+                         f"|error| {_fmt(p.get('abs_error_before_deg'), '.2f')}° → "
+                         f"{_fmt(p.get('abs_error_after_deg'), '.2f')}° (reduction "
+                         f"{_fmt(p.get('abs_error_reduction_deg'), '+.2f')}°), mean shift "
+                         f"{_fmt(p.get('mean_shift_deg'), '+.2f')}°.")
         elif variants:
             lines.append("Gain of the extension: needs both variants (measured, extended) with at least 2 "
                          "finished runs each.")
