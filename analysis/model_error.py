@@ -189,23 +189,19 @@ def compare(results: Path, heap: str, target: float | None) -> dict[str, Any]:
     base = samples.get("measured")
     if base is not None and len(base) >= 2:
         out["shifts"] = {v: welch_shift(base, b) for v, b in samples.items() if v != "measured" and len(b) >= 2}
-    if "extended" in out.get("shifts", {}):
-        a, b = samples["measured"], samples["extended"]
-        gain: dict[str, Any] = dict(out["shifts"]["extended"])
+    a, b = samples.get("measured"), samples.get("extended")
+    if a is not None and b is not None:
+        errors: dict[str, Any] = {}
         if target is not None:
-            gain = {"abs_error_before_deg": abs(float(a.mean()) - target),
-                    "abs_error_after_deg": abs(float(b.mean()) - target),
-                    "abs_error_reduction_deg": abs(float(a.mean()) - target) - abs(float(b.mean()) - target),
-                    **gain}
-        out["gain"] = gain
-    elif target is not None and "measured" in samples and "extended" in samples:
-        # a point value while a variant has a single run: no interval can be formed yet
-        a, b = samples["measured"], samples["extended"]
-        before, after = abs(float(a.mean()) - target), abs(float(b.mean()) - target)
-        out["gain_provisional"] = {"n_measured": len(a), "n_extended": len(b),
-                                   "abs_error_before_deg": before, "abs_error_after_deg": after,
-                                   "abs_error_reduction_deg": before - after,
-                                   "mean_shift_deg": float(b.mean() - a.mean())}
+            before, after = abs(float(a.mean()) - target), abs(float(b.mean()) - target)
+            errors = {"abs_error_before_deg": before, "abs_error_after_deg": after,
+                      "abs_error_reduction_deg": before - after}
+        if "extended" in out.get("shifts", {}):
+            out["gain"] = {**errors, **out["shifts"]["extended"]}
+        elif errors:
+            # a point value while a variant has a single run: no interval can be formed yet
+            out["gain_provisional"] = {"n_measured": len(a), "n_extended": len(b), **errors,
+                                       "mean_shift_deg": float(b.mean() - a.mean())}
     parts = split_parts(samples)
     if parts:
         out["parts"] = parts

@@ -852,6 +852,13 @@ def _part_shifts(shifts: dict[str, Any], prefix: str) -> list[str]:
     return ["", *lines] if lines else []
 
 
+def _error_change(gain: dict[str, Any]) -> str:
+    """'|error| x° → y° (reduction z°)' of a model-error gain."""
+    return (f"|error| {_fmt(gain.get('abs_error_before_deg'), '.2f')}° → "
+            f"{_fmt(gain.get('abs_error_after_deg'), '.2f')}° "
+            f"(reduction {_fmt(gain.get('abs_error_reduction_deg'), '+.2f')}°)")
+
+
 def _shift_text(gain: dict[str, Any]) -> str:
     """'mean shift +x°, Welch 95 % CI [..], p = ..' and whether the interval excludes 0."""
     ci = gain.get("mean_shift_ci95_deg") or [None, None]
@@ -903,17 +910,12 @@ def model_error_section(results: Path) -> list[str]:
                       "minus measured):", "", *_variant_table(variants, target), ""]
         g = s.get("gain")
         if g:
-            lines.append(f"Gain of the extension: |error| {_fmt(g.get('abs_error_before_deg'), '.2f')}° → "
-                         f"{_fmt(g.get('abs_error_after_deg'), '.2f')}° (reduction "
-                         f"{_fmt(g.get('abs_error_reduction_deg'), '+.2f')}°); {_shift_text(g)}.")
+            lines.append(f"Gain of the extension: {_error_change(g)}; {_shift_text(g)}.")
         elif s.get("gain_provisional"):
             p = s["gain_provisional"]
             lines.append(f"Gain of the extension so far, a point value from {p.get('n_measured')} `measured` and "
                          f"{p.get('n_extended')} `extended` finished runs (no interval before both have at least 2): "
-                         f"|error| {_fmt(p.get('abs_error_before_deg'), '.2f')}° → "
-                         f"{_fmt(p.get('abs_error_after_deg'), '.2f')}° (reduction "
-                         f"{_fmt(p.get('abs_error_reduction_deg'), '+.2f')}°), mean shift "
-                         f"{_fmt(p.get('mean_shift_deg'), '+.2f')}°.")
+                         f"{_error_change(p)}, mean shift {_fmt(p.get('mean_shift_deg'), '+.2f')}°.")
         elif variants:
             lines.append("Gain of the extension: needs both variants (measured, extended) with at least 2 "
                          "finished runs each.")
