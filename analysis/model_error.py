@@ -32,7 +32,9 @@ Variants:
 Summary (``DIR/model_error/summary.json``): per variant the angles [deg] (Eq. 1), their
 mean, standard deviation and 95 % t interval, the error against the measured angle
 (deg and %), and the gain: the change in absolute error with a Welch 95 % interval of
-the difference of the means; ``shifts``: every other variant's mean against ``measured``'s,
+the difference of the means and, under ``pooled``, Student's equal-variance one (which a
+single run of one variant beside two of the other already allows; ``gain_provisional``
+holds the point values and that interval while a variant has fewer than 2 runs); ``shifts``: every other variant's mean against ``measured``'s,
 each with its Welch interval; ``parts``, with all four variants at 2+ runs: the 2 x 2's
 OLS fit ``angle ~ shape * inputs`` (0/1 codes, pooled error), whose ``shape`` term is the
 grain's effect at the measured inputs, ``inputs`` the derived inputs' effect on the
@@ -196,12 +198,13 @@ def compare(results: Path, heap: str, target: float | None) -> dict[str, Any]:
             before, after = abs(float(a.mean()) - target), abs(float(b.mean()) - target)
             errors = {"abs_error_before_deg": before, "abs_error_after_deg": after,
                       "abs_error_reduction_deg": before - after}
+        pooled = {"pooled": pooled_shift(a, b)} if len(a) + len(b) >= 3 else {}
         if "extended" in out.get("shifts", {}):
-            out["gain"] = {**errors, **out["shifts"]["extended"]}
+            out["gain"] = {**errors, **out["shifts"]["extended"], **pooled}
         elif errors:
-            # a point value while a variant has a single run: no interval can be formed yet
+            # a point value while a variant has a single run: no Welch interval can be formed yet
             out["gain_provisional"] = {"n_measured": len(a), "n_extended": len(b), **errors,
-                                       "mean_shift_deg": float(b.mean() - a.mean())}
+                                       "mean_shift_deg": float(b.mean() - a.mean()), **pooled}
     parts = split_parts(samples)
     if parts:
         out["parts"] = parts
@@ -272,6 +275,34 @@ def welch_shift(a: np.ndarray, b: np.ndarray) -> dict[str, Any]:
     diff = float(b.mean() - a.mean())
     return {"mean_shift_deg": diff, "mean_shift_ci95_deg": [diff - half, diff + half],
             "welch_p": float(welch.pvalue)}
+
+
+def pooled_shift(a: np.ndarray, b: np.ndarray) -> dict[str, Any]:
+    """Mean of ``b`` minus mean of ``a`` [deg] with Student's equal-variance 95 % interval.
+
+    The run-to-run variance is pooled over both samples, so a sample of one run still
+    counts (it adds no degree of freedom) and a pair of runs beside it gives an interval.
+    That rests on equal spreads; on the reduced heap the four variants' sds lay within
+    1.06-1.21 deg over 12 runs each. Needs ``len(a) + len(b) >= 3`` and one run in each.
+
+    Returns
+    -------
+    dict
+        ``mean_shift_deg``, ``mean_shift_ci95_deg``, ``sd_deg`` (the pooled sd),
+        ``df`` (``len(a) + len(b) - 2``) and ``p`` (two-sided, shift 0).
+    """
+    na, nb = len(a), len(b)
+    df = na + nb - 2
+    if na < 1 or nb < 1 or df < 1:
+        raise ValueError(f"pooled shift needs a run in each sample and 3 in all, got {na} and {nb}")
+    ss = float(((a - a.mean()) ** 2).sum() + ((b - b.mean()) ** 2).sum())
+    sd = math.sqrt(ss / df)
+    se = sd * math.sqrt(1 / na + 1 / nb)
+    diff = float(b.mean() - a.mean())
+    half = float(stats.t.ppf(0.975, df) * se)
+    p = float(2 * stats.t.sf(abs(diff) / se, df)) if se > 0 else (1.0 if diff == 0 else 0.0)
+    return {"mean_shift_deg": diff, "mean_shift_ci95_deg": [diff - half, diff + half], "sd_deg": sd,
+            "df": df, "p": p}
 
 
 def summarize(results: Path, target: float, measured: pd.DataFrame | None = None) -> dict[str, Any]:
@@ -350,9 +381,14 @@ def main(args: argparse.Namespace) -> int:
         print(f"gain: |error| {g['abs_error_before_deg']:.2f} -> {g['abs_error_after_deg']:.2f} deg")
     elif "gain_provisional" in s:
         g = s["gain_provisional"]
-        print(f"gain so far ({g['n_measured']} and {g['n_extended']} runs, no interval before 2 each): "
+        print(f"gain so far ({g['n_measured']} and {g['n_extended']} runs, no Welch interval before 2 each): "
               f"|error| {g['abs_error_before_deg']:.2f} -> {g['abs_error_after_deg']:.2f} deg, "
               f"shift {g['mean_shift_deg']:+.2f} deg")
+    pooled = (s.get("gain") or s.get("gain_provisional") or {}).get("pooled")
+    if pooled:
+        lo, hi = pooled["mean_shift_ci95_deg"]
+        print(f"gain, pooled variance (sd {pooled['sd_deg']:.2f} deg, {pooled['df']} df): shift "
+              f"{pooled['mean_shift_deg']:+.2f} deg, 95 % CI [{lo:+.2f}, {hi:+.2f}], p = {pooled['p']:.3g}")
     for name, g in s.get("shifts", {}).items():
         print(f"{name} against measured: {shift(g)}")
     reduced = s.get("reduced", {})

@@ -43,6 +43,13 @@ def test_gain_against_hand_computation(tmp_path: Path) -> None:
     assert g["mean_shift_deg"] == pytest.approx(-2.5)
     assert g["mean_shift_ci95_deg"] == pytest.approx([-2.5 - half, -2.5 + half])
     assert g["welch_p"] == pytest.approx(2 * stats.t.sf(2.5 / se, dof))
+    # pooled: s^2 = (2 + 0.5) / 4 = 0.625, se^2 = 0.625 (1/3 + 1/3), 4 df; p as scipy's Student test
+    pooled = g["pooled"]
+    se = math.sqrt(0.625 * 2 / 3)
+    assert pooled["df"] == 4 and pooled["sd_deg"] == pytest.approx(math.sqrt(0.625))
+    assert pooled["mean_shift_ci95_deg"] == pytest.approx([-2.5 - stats.t.ppf(0.975, 4) * se,
+                                                           -2.5 + stats.t.ppf(0.975, 4) * se])
+    assert pooled["p"] == pytest.approx(stats.ttest_ind([28.0, 28.5, 29.0], [30.0, 31.0, 32.0]).pvalue)
 
 
 def test_one_variant_alone_has_no_gain(tmp_path: Path) -> None:
@@ -56,12 +63,28 @@ def test_single_runs_give_a_point_gain_without_interval(tmp_path: Path) -> None:
     write_variant(tmp_path, "extended", [27.5, 28.5])   # mean 28.0
     s = M.summarize(tmp_path, 28.14)
     assert "gain" not in s and "shifts" not in s
+    pooled = s["gain_provisional"].pop("pooled")
     assert s["gain_provisional"] == pytest.approx({"n_measured": 1, "n_extended": 2, "abs_error_before_deg": 1.86,
                                                    "abs_error_after_deg": 0.14, "abs_error_reduction_deg": 1.72,
                                                    "mean_shift_deg": -2.0})
+    # the single run adds no degree of freedom: s^2 = 0.5 / 1, se = s sqrt(1 + 1/2)
+    from scipy import stats
+    se = math.sqrt(0.5 * 1.5)
+    assert pooled["df"] == 1 and pooled["sd_deg"] == pytest.approx(math.sqrt(0.5))
+    assert pooled["mean_shift_ci95_deg"] == pytest.approx([-2 - 12.7062 * se, -2 + 12.7062 * se], abs=1e-3)
+    assert pooled["p"] == pytest.approx(2 * stats.t.sf(2 / se, 1))
     write_variant(tmp_path, "measured", [31.0], heap="reduced")
     write_variant(tmp_path, "extended", [29.0], heap="reduced")
     assert "gain_provisional" not in M.summarize(tmp_path, 28.14)["reduced"]   # no target, no error there
+
+
+def test_one_run_each_has_no_pooled_interval(tmp_path: Path) -> None:
+    write_variant(tmp_path, "measured", [30.0])
+    write_variant(tmp_path, "extended", [28.0])
+    g = M.summarize(tmp_path, 28.14)["gain_provisional"]
+    assert "pooled" not in g and g["mean_shift_deg"] == pytest.approx(-2.0)
+    with pytest.raises(ValueError, match="3 in all, got 1 and 1"):
+        M.pooled_shift(pd.Series([30.0]).to_numpy(), pd.Series([28.0]).to_numpy())
 
 
 def test_measured_inputs_come_from_measured_csv() -> None:

@@ -290,9 +290,25 @@ def test_model_error_single_runs_point_gain(tmp_path: Path) -> None:
     (tmp_path / "model_error" / "summary.json").write_text(json.dumps(s))
     text = "\n".join(report.model_error_section(tmp_path))
     assert ("Gain of the extension so far, a point value from 1 `measured` and 1 `extended` finished runs (no "
-            "interval before both have at least 2): |error| 1.86° → 0.03° (reduction +1.83°), mean shift -1.89°."
+            "Welch interval before both have at least 2): |error| 1.86° → 0.03° (reduction +1.83°), mean shift -1.89°."
             ) in text
     assert "needs both variants" not in text
+    assert "pooled over both variants" not in text   # one run each: no interval at all
+
+
+def test_model_error_pooled_interval_beside_the_point_gain(tmp_path: Path) -> None:
+    write_model_error(tmp_path)
+    s = json.loads((tmp_path / "model_error" / "summary.json").read_text())
+    del s["gain"]
+    s["gain_provisional"] = {"n_measured": 2, "n_extended": 1, "abs_error_before_deg": 1.86,
+                             "abs_error_after_deg": 0.03, "abs_error_reduction_deg": 1.83, "mean_shift_deg": -1.89,
+                             "pooled": {"mean_shift_deg": -1.89, "mean_shift_ci95_deg": [-9.1, 5.3], "sd_deg": 0.61,
+                                        "df": 1, "p": 0.31}}
+    (tmp_path / "model_error" / "summary.json").write_text(json.dumps(s))
+    text = "\n".join(report.model_error_section(tmp_path))
+    assert ("mean shift -1.89°. With the run-to-run variance pooled over both variants (equal spreads, as the "
+            "reduced heap's variants showed; sd 0.61°, 1 degree of freedom), the shift's 95 % CI is -9.10 to "
+            "+5.30°, p = 0.31; the interval contains 0: no shift shown at these seeds.") in text
 
 
 def test_model_error_reduced_heap_shift_without_errors(tmp_path: Path) -> None:

@@ -859,15 +859,32 @@ def _error_change(gain: dict[str, Any]) -> str:
             f"(reduction {_fmt(gain.get('abs_error_reduction_deg'), '+.2f')}°)")
 
 
+def _verdict(ci: list[Any]) -> str:
+    """Whether a shift's 95 % interval contains 0, as a clause ('' if the interval is missing)."""
+    lo, hi = _num(ci[0]), _num(ci[1])
+    if lo is None or hi is None:
+        return ""
+    return "; the interval contains 0: no shift shown at these seeds" if lo <= 0 <= hi else "; the interval excludes 0"
+
+
 def _shift_text(gain: dict[str, Any]) -> str:
     """'mean shift +x°, Welch 95 % CI [..], p = ..' and whether the interval excludes 0."""
     ci = gain.get("mean_shift_ci95_deg") or [None, None]
-    lo, hi = _num(ci[0]), _num(ci[1])
-    verdict = ("" if lo is None or hi is None else
-               "; the interval contains 0: no shift shown at these seeds" if lo <= 0 <= hi else
-               "; the interval excludes 0")
     return (f"mean shift {_fmt(gain.get('mean_shift_deg'), '+.2f')}°, Welch 95 % CI {_interval(ci, '+.2f')}, "
-            f"p = {_fmt(gain.get('welch_p'), '.3g')}{verdict}")
+            f"p = {_fmt(gain.get('welch_p'), '.3g')}{_verdict(ci)}")
+
+
+def _pooled_text(gain: dict[str, Any]) -> str:
+    """The gain's equal-variance interval as a sentence, or '' without one."""
+    pooled = gain.get("pooled")
+    if not pooled:
+        return ""
+    ci = pooled.get("mean_shift_ci95_deg") or [None, None]
+    df = pooled.get("df")
+    return (f" With the run-to-run variance pooled over both variants (equal spreads, as the reduced heap's "
+            f"variants showed; sd {_fmt(pooled.get('sd_deg'), '.2f')}°, {df} degree{'' if df == 1 else 's'} "
+            "of freedom), "
+            f"the shift's 95 % CI is {_interval(ci, '+.2f')}, p = {_fmt(pooled.get('p'), '.3g')}{_verdict(ci)}.")
 
 
 def model_error_section(results: Path) -> list[str]:
@@ -883,7 +900,7 @@ def model_error_section(results: Path) -> list[str]:
     list of str
         Markdown lines from ``model_error/summary.json`` (a table per variant: runs,
         mean, sd, 95 % interval, error against the measured angle; each variant's inputs;
-        the gain with its Welch interval; every variant's shift and the 2 x 2 fit; the same
+        the gain with its Welch and pooled-variance intervals; every variant's shift and the 2 x 2 fit; the same
         for the reduced heap if run, without errors; the grain's extents, sphericity and mass
         beside the measured ones), then ``model_error/bench.md`` and
         ``model_error/cause.md`` included if present.
@@ -910,12 +927,13 @@ def model_error_section(results: Path) -> list[str]:
                       "minus measured):", "", *_variant_table(variants, target), ""]
         g = s.get("gain")
         if g:
-            lines.append(f"Gain of the extension: {_error_change(g)}; {_shift_text(g)}.")
+            lines.append(f"Gain of the extension: {_error_change(g)}; {_shift_text(g)}.{_pooled_text(g)}")
         elif s.get("gain_provisional"):
             p = s["gain_provisional"]
             lines.append(f"Gain of the extension so far, a point value from {p.get('n_measured')} `measured` and "
-                         f"{p.get('n_extended')} `extended` finished runs (no interval before both have at least 2): "
-                         f"{_error_change(p)}, mean shift {_fmt(p.get('mean_shift_deg'), '+.2f')}°.")
+                         f"{p.get('n_extended')} `extended` finished runs (no Welch interval before both have at least 2): "
+                         f"{_error_change(p)}, mean shift {_fmt(p.get('mean_shift_deg'), '+.2f')}°."
+                         f"{_pooled_text(p)}")
         elif variants:
             lines.append("Gain of the extension: needs both variants (measured, extended) with at least 2 "
                          "finished runs each.")
