@@ -34,9 +34,10 @@ mean, standard deviation and 95 % t interval, the error against the measured ang
 (deg and %), and the gain: the change in absolute error with a Welch 95 % interval of
 the difference of the means and, under ``pooled``, Student's equal-variance one (which a
 single run of one variant beside two of the other already allows; ``gain_provisional``
-holds the point values and that interval while a variant has fewer than 2 runs); ``shifts``: every other variant's mean against ``measured``'s,
-each with its Welch interval; ``parts``, with all four variants at 2+ runs: the 2 x 2's
-OLS fit ``angle ~ shape * inputs`` (0/1 codes, pooled error), whose ``shape`` term is the
+holds the point values and that interval while a variant has fewer than 2 runs);
+``shifts``: every other variant's mean against ``measured``'s, each with its Welch interval;
+``parts``, with all four variants at 2+ runs: the 2 x 2's OLS fit ``angle ~ shape * inputs``
+(0/1 codes, pooled error), whose ``shape`` term is the
 grain's effect at the measured inputs, ``inputs`` the derived inputs' effect on the
 six-sphere grain and ``shape:inputs`` how far the two together differ from their sum.
 Under ``reduced`` the same for the reduced heap, without errors (the measured angle

@@ -10,6 +10,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -84,7 +85,7 @@ def test_one_run_each_has_no_pooled_interval(tmp_path: Path) -> None:
     g = M.summarize(tmp_path, 28.14)["gain_provisional"]
     assert "pooled" not in g and g["mean_shift_deg"] == pytest.approx(-2.0)
     with pytest.raises(ValueError, match="3 in all, got 1 and 1"):
-        M.pooled_shift(pd.Series([30.0]).to_numpy(), pd.Series([28.0]).to_numpy())
+        M.pooled_shift(np.array([30.0]), np.array([28.0]))
 
 
 def test_measured_inputs_come_from_measured_csv() -> None:

@@ -306,9 +306,9 @@ def test_model_error_pooled_interval_beside_the_point_gain(tmp_path: Path) -> No
                                         "df": 1, "p": 0.31}}
     (tmp_path / "model_error" / "summary.json").write_text(json.dumps(s))
     text = "\n".join(report.model_error_section(tmp_path))
-    assert ("mean shift -1.89°. With the run-to-run variance pooled over both variants (equal spreads, as the "
-            "reduced heap's variants showed; sd 0.61°, 1 degree of freedom), the shift's 95 % CI is -9.10 to "
-            "+5.30°, p = 0.31; the interval contains 0: no shift shown at these seeds.") in text
+    assert ("mean shift -1.89°. With the run-to-run variance pooled over both variants (equal spreads assumed; "
+            "sd 0.61°, 1 degree of freedom), the shift's 95 % CI is -9.10 to +5.30°, p = 0.31; the interval "
+            "contains 0: no shift shown at these seeds.") in text
 
 
 def test_model_error_reduced_heap_shift_without_errors(tmp_path: Path) -> None:

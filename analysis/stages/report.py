@@ -881,10 +881,9 @@ def _pooled_text(gain: dict[str, Any]) -> str:
         return ""
     ci = pooled.get("mean_shift_ci95_deg") or [None, None]
     df = pooled.get("df")
-    return (f" With the run-to-run variance pooled over both variants (equal spreads, as the reduced heap's "
-            f"variants showed; sd {_fmt(pooled.get('sd_deg'), '.2f')}°, {df} degree{'' if df == 1 else 's'} "
-            "of freedom), "
-            f"the shift's 95 % CI is {_interval(ci, '+.2f')}, p = {_fmt(pooled.get('p'), '.3g')}{_verdict(ci)}.")
+    return (f" With the run-to-run variance pooled over both variants (equal spreads assumed; sd "
+            f"{_fmt(pooled.get('sd_deg'), '.2f')}°, {df} degree{'' if df == 1 else 's'} of freedom), the shift's "
+            f"95 % CI is {_interval(ci, '+.2f')}, p = {_fmt(pooled.get('p'), '.3g')}{_verdict(ci)}.")
 
 
 def model_error_section(results: Path) -> list[str]:
@@ -900,9 +899,9 @@ def model_error_section(results: Path) -> list[str]:
     list of str
         Markdown lines from ``model_error/summary.json`` (a table per variant: runs,
         mean, sd, 95 % interval, error against the measured angle; each variant's inputs;
-        the gain with its Welch and pooled-variance intervals; every variant's shift and the 2 x 2 fit; the same
-        for the reduced heap if run, without errors; the grain's extents, sphericity and mass
-        beside the measured ones), then ``model_error/bench.md`` and
+        the gain with its Welch and pooled-variance intervals; every variant's shift and the
+        2 x 2 fit; the same for the reduced heap if run, without errors; the grain's extents,
+        sphericity and mass beside the measured ones), then ``model_error/bench.md`` and
         ``model_error/cause.md`` included if present.
     """
     r = _shown_path(results)
