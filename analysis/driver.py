@@ -1,12 +1,14 @@
 """The study driver: every row of a design table as one per-run process, in parallel.
 
 ``python -m analysis run DESIGN.csv --out DIR [--profile NAME] [--workers N]
-[--timeout SECONDS] [--scheduler ADDRESS] [--set KEY=VALUE ...]``
+[--threads K] [--timeout SECONDS] [--scheduler ADDRESS] [--set KEY=VALUE ...]``
 
 Each row runs the per-run command (``/usr/bin/python3 yade_scripts/repose.py
 DIR/<run_id>/input.json DIR/<run_id>``, YADE's module form) in its own process with
-``OMP_NUM_THREADS=1``; ``--workers`` such processes at a time (default: one per core,
-measured faster than multi-threaded YADE for sweeps).
+``OMP_NUM_THREADS=K`` (``--threads``, default 1); ``--workers`` such processes at a time
+(default: one per core). One thread per run and one run per core is faster for sweeps;
+``--threads`` is for a lone long run on an otherwise idle machine (YADE_NOTES: a settled
+bed of 1944 clumps steps at 250/s with -j2 against 173-192/s with -j1).
 
 Before anything runs the whole table is checked: ``run_id`` (unique, a plain folder
 name), ``replicate``, ``seed``, one coded column per factor of ``factors.csv`` (named by
@@ -115,6 +117,8 @@ class RunOptions:
         Address of a Dask distributed scheduler; ``None``: run here.
     overrides
         Settings of ``params.SETTINGS`` (not factors, not the seed) for every row.
+    threads
+        YADE threads of each run (``OMP_NUM_THREADS``), 1 to ``os.cpu_count()``.
     """
 
     profile: str = params.DEFAULT_PROFILE
@@ -122,6 +126,7 @@ class RunOptions:
     timeout_s: float | None = None
     scheduler: str | None = None
     overrides: dict[str, float] = field(default_factory=dict)
+    threads: int = 1
 
 
 @dataclass(frozen=True)
@@ -142,6 +147,8 @@ class RunSpec:
         Per-run command before its two arguments; ``None``: the default, resolved where it runs.
     timeout_s
         Wall-time limit [s] or ``None``.
+    threads
+        ``OMP_NUM_THREADS`` of the run's process.
     """
 
     run_id: str
@@ -150,6 +157,7 @@ class RunSpec:
     folder: str
     command: tuple[str, ...] | None
     timeout_s: float | None
+    threads: int = 1
 
 
 def per_run_command() -> tuple[str, ...] | None:
@@ -453,7 +461,7 @@ def _execute(spec: RunSpec, lock_fd: int) -> dict[str, Any]:
     atomic_write(folder / INPUT_JSON, json.dumps(spec.raw, indent=2) + "\n")
     command = list(spec.command or (str(YADE_PYTHON), str(REPOSE_SCRIPT)))
     cmd = command + [str(folder / INPUT_JSON), str(folder)]
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    env = {**os.environ, "OMP_NUM_THREADS": str(spec.threads)}
     t0 = time.monotonic()
     with open(folder / DRIVER_LOG, "a", encoding="utf-8") as log:
         log.write(f"[driver {time.strftime('%Y-%m-%d %H:%M:%S')}] start: {shlex.join(cmd)}\n")
@@ -630,13 +638,16 @@ def run_design(design: Path, out: Path, options: RunOptions, label: str | None =
     """
     if options.workers is not None and options.workers < 1:
         raise InputError(f"--workers: {options.workers} is not a positive number of processes")
+    cores = os.cpu_count() or 1
+    if not 1 <= options.threads <= cores:
+        raise InputError(f"--threads: {options.threads} is outside 1..{cores} (the cores of this machine)")
     if options.timeout_s is not None and not options.timeout_s > 0:
         raise InputError(f"--timeout: {options.timeout_s} is not a positive number of seconds")
     table, raws, resolved = load_design(design, options)
     out = out.resolve()
     out.mkdir(parents=True, exist_ok=True)
     command = per_run_command()
-    specs = [RunSpec(rid, raw, res, str(out / rid), command, options.timeout_s)
+    specs = [RunSpec(rid, raw, res, str(out / rid), command, options.timeout_s, options.threads)
              for rid, raw, res in zip(table["run_id"], raws, resolved)]
     with _DirLock(out):
         outcomes: dict[str, dict[str, Any]] = {}
@@ -724,10 +735,13 @@ def summary(result: DesignResult, label: str) -> str:
 
 
 def add_run_options(parser: argparse.ArgumentParser) -> None:
-    """``--profile``, ``--workers``, ``--timeout``, ``--scheduler``, ``--set`` (shared with the stages)."""
+    """``--profile``, ``--workers``, ``--threads``, ``--timeout``, ``--scheduler``, ``--set`` (shared with the stages)."""
     parser.add_argument("--profile", default=params.DEFAULT_PROFILE, choices=sorted(params.PROFILES),
                         help="profile of yade_scripts/params.py (default %(default)s)")
     parser.add_argument("--workers", type=int, help="runs at a time here (default: one per core)")
+    parser.add_argument("--threads", type=int, default=1,
+                        help="YADE threads per run (OMP_NUM_THREADS; default 1, right for sweeps; more "
+                        "for a lone long run)")
     parser.add_argument("--timeout", type=float, help="wall-time limit of one run in seconds (default: none)")
     parser.add_argument("--scheduler", help="Dask distributed scheduler address, e.g. tcp://10.0.0.5:8786 "
                         "(the cluster's workers replace --workers)")
@@ -737,7 +751,8 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
 
 def run_options(args: argparse.Namespace) -> RunOptions:
     """:class:`RunOptions` from the parsed options of :func:`add_run_options`."""
-    return RunOptions(args.profile, args.workers, args.timeout, args.scheduler, parse_overrides(args.set))
+    return RunOptions(args.profile, args.workers, args.timeout, args.scheduler, parse_overrides(args.set),
+                      args.threads)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -142,7 +142,7 @@ def run_variant(variant: str, args: argparse.Namespace) -> int:
     table.to_csv(out / "design.csv", index=False, float_format="%.10g")
     options = driver.run_options(args)
     options = driver.RunOptions(options.profile, options.workers, options.timeout_s, options.scheduler,
-                                {**settings, **options.overrides})
+                                {**settings, **options.overrides}, options.threads)
     driver.atomic_write(out / "variant.json", json.dumps({"variant": variant, "heap": args.heap, "source": source,
                                                           "factors": point, "settings": options.overrides,
                                                           "profile": options.profile}, indent=1))

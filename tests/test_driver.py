@@ -95,6 +95,17 @@ def test_every_row_runs_once_single_threaded_and_responses_join_the_design(fake,
     assert before == {r: (out / r / "result.json").read_bytes() for r in table["run_id"]}
 
 
+def test_threads_option_sets_each_runs_openmp_threads(fake, tmp_path):
+    # Needs 2 cores (the option is bounded by this machine's); CI has 2.
+    if (os.cpu_count() or 1) < 2:
+        pytest.skip("one core: --threads 2 is rejected here by design")
+    p = cli(str(design(tmp_path, 2)), "--out", str(tmp_path / "pb"), "--profile", "tiny", "--workers", "1",
+            "--threads", "2")
+    assert p.returncode == 0, p.stderr
+    lines = fake.read_text().splitlines()
+    assert len(lines) == 2 and all("omp=2" in line for line in lines), lines
+
+
 def test_resume_after_sigkill_repeats_no_finished_run_and_loses_none(fake, tmp_path):
     d = design(tmp_path, 8)
     out = tmp_path / "pb"
@@ -261,6 +272,8 @@ def test_bad_design_is_rejected_before_any_run(fake, tmp_path, capsys, name, cha
     (["--set", "max_time_s=long"], "not a number"),
     (["--set", "n_grains=0"], "n_grains = 0 is outside"),
     (["--workers", "0"], "--workers"),
+    (["--threads", "0"], "--threads: 0 is outside 1.."),
+    (["--threads", str((os.cpu_count() or 1) + 1)], "(the cores of this machine)"),
 ])
 def test_bad_options_are_rejected(fake, tmp_path, capsys, opt, fragment):
     code, err = run_main(capsys, str(PB_CSV), "--out", str(tmp_path / "out"), *opt)
