@@ -128,6 +128,16 @@ class RunOptions:
     overrides: dict[str, float] = field(default_factory=dict)
     threads: int = 1
 
+    def __post_init__(self) -> None:
+        # Checked here, so that a caller learns of a bad option before it writes anything.
+        if self.workers is not None and self.workers < 1:
+            raise InputError(f"--workers: {self.workers} is not a positive number of processes")
+        cores = os.cpu_count() or 1
+        if not 1 <= self.threads <= cores:
+            raise InputError(f"--threads: {self.threads} is outside 1..{cores} (the cores of this machine)")
+        if self.timeout_s is not None and not self.timeout_s > 0:
+            raise InputError(f"--timeout: {self.timeout_s} is not a positive number of seconds")
+
 
 @dataclass(frozen=True)
 class RunSpec:
@@ -636,13 +646,6 @@ def run_design(design: Path, out: Path, options: RunOptions, label: str | None =
     -------
     DesignResult
     """
-    if options.workers is not None and options.workers < 1:
-        raise InputError(f"--workers: {options.workers} is not a positive number of processes")
-    cores = os.cpu_count() or 1
-    if not 1 <= options.threads <= cores:
-        raise InputError(f"--threads: {options.threads} is outside 1..{cores} (the cores of this machine)")
-    if options.timeout_s is not None and not options.timeout_s > 0:
-        raise InputError(f"--timeout: {options.timeout_s} is not a positive number of seconds")
     table, raws, resolved = load_design(design, options)
     out = out.resolve()
     out.mkdir(parents=True, exist_ok=True)

@@ -48,6 +48,7 @@ same quantities from the measured data) compare the grain itself.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -135,14 +136,13 @@ def run_variant(variant: str, args: argparse.Namespace) -> int:
     point, settings, source = variant_inputs(variant, args.results, args.measured)
     if args.heap == "reduced":
         settings = {**settings, **driver.params.REDUCED_HEAP}
+    options = driver.run_options(args)  # before anything is written: a bad option changes nothing
+    options = dataclasses.replace(options, overrides={**settings, **options.overrides})
     out = variant_folder(args.results, variant, args.heap)
     out.mkdir(parents=True, exist_ok=True)
     table = design(point, args.seeds)
     table["run_id"] = [f"{variant}_{i + 1:02d}" for i in range(len(table))]
     table.to_csv(out / "design.csv", index=False, float_format="%.10g")
-    options = driver.run_options(args)
-    options = driver.RunOptions(options.profile, options.workers, options.timeout_s, options.scheduler,
-                                {**settings, **options.overrides}, options.threads)
     driver.atomic_write(out / "variant.json", json.dumps({"variant": variant, "heap": args.heap, "source": source,
                                                           "factors": point, "settings": options.overrides,
                                                           "profile": options.profile}, indent=1))

@@ -156,6 +156,14 @@ def test_a_stage_needs_the_earlier_stages(tmp_path, capsys):
     assert "run the stage 'steepest' first" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("argv", [["stage", "pb"], ["model-error", "run", "measured"]])
+@pytest.mark.parametrize("opt", [["--threads", "0"], ["--workers", "0"], ["--timeout", "-1"]])
+def test_a_bad_run_option_writes_nothing(tmp_path, capsys, argv, opt):
+    assert main([*argv, "--results", str(tmp_path), *opt]) == 2
+    assert opt[0] + ":" in capsys.readouterr().err
+    assert not any(p.is_file() for p in tmp_path.rglob("*"))
+
+
 def test_failed_runs_stop_the_chain_and_the_report_says_so(tmp_path):
     events = tmp_path / "events.log"
     p = run_all(tmp_path / "results", events, FAKE_REPOSE_FAIL="pb_04=blowup")

@@ -122,10 +122,10 @@ def run_stage_design(stage: str, table: pd.DataFrame, args: argparse.Namespace,
     pandas.DataFrame
         The design joined with the responses.
     """
+    options = driver.run_options(args)  # before the design is written: a bad option changes nothing
     folder = stage_dir(args.results, stage)
     design = folder / "design.csv"
     write_text(design, table.to_csv(index=False, float_format="%.10g"))  # designs.write_table's format
-    options = driver.run_options(args)
     print(f"[{stage}] {len(table)} runs in {folder} (profile {options.profile})", flush=True)
     result = driver.run_design(design, folder, options, label=stage)
     print(f"[{stage}] " + driver.summary(result, "runs"), flush=True)
