@@ -171,7 +171,7 @@ def compare(results: Path, heap: str, target: float | None) -> dict[str, Any]:
     The gain (``measured`` to ``extended``) holds the errors against ``target`` unless it is None.
     """
     out: dict[str, Any] = {"variants": {}}
-    samples = {}
+    samples, flanks = {}, {}
     for variant in VARIANTS:
         d = variant_folder(results, variant, heap)
         if not (d / driver.RESPONSES).exists():
@@ -182,10 +182,13 @@ def compare(results: Path, heap: str, target: float | None) -> dict[str, Any]:
             continue
         a = ok["angle_height_deg"].to_numpy(float)
         samples[variant] = a
+        f = ok["angle_profile_deg"].to_numpy(float)
+        flanks[variant] = f[np.isfinite(f)]
         info = json.loads((d / "variant.json").read_text())
         out["variants"][variant] = {**describe(a, target), "source": info["source"], "settings": info["settings"],
                                     "factors": info["factors"], "profile": info["profile"],
-                                    "wall_time_s_median": float(ok["wall_time_s"].median())}
+                                    "wall_time_s_median": float(ok["wall_time_s"].median()),
+                                    "flanks": describe(flanks[variant], None) if len(flanks[variant]) else None}
         grain = grain_of(d / str(ok["run_id"].iloc[0]))
         if grain:
             out["variants"][variant]["grain"] = grain
@@ -201,7 +204,8 @@ def compare(results: Path, heap: str, target: float | None) -> dict[str, Any]:
                       "abs_error_reduction_deg": before - after}
         pooled = {"pooled": pooled_shift(a, b)} if len(a) + len(b) >= 3 else {}
         if "extended" in out.get("shifts", {}):
-            out["gain"] = {**errors, **out["shifts"]["extended"], **pooled}
+            out["gain"] = {**errors, **out["shifts"]["extended"], **pooled,
+                           "flanks": flank_shift(flanks["measured"], flanks["extended"])}
         elif errors:
             # a point value while a variant has a single run: no Welch interval can be formed yet
             out["gain_provisional"] = {"n_measured": len(a), "n_extended": len(b), **errors,
@@ -210,6 +214,18 @@ def compare(results: Path, heap: str, target: float | None) -> dict[str, Any]:
     if parts:
         out["parts"] = parts
     return out
+
+
+def flank_shift(a: np.ndarray, b: np.ndarray) -> dict[str, Any] | None:
+    """The shift of the flanks' line-fit angle (``angle_profile_deg``), Welch and pooled; None under 2 runs each.
+
+    The paper's angle is Eq. (1), from the heap's height; the flanks' fit is a second
+    reading of the same heaps, so a gain that holds in one reading and not the other is
+    shown beside it rather than hidden.
+    """
+    if len(a) < 2 or len(b) < 2:
+        return None
+    return {**welch_shift(a, b), "pooled": pooled_shift(a, b)}
 
 
 # variant -> (shape, inputs) codes of the 2 x 2: 1 = the extension's side
@@ -387,9 +403,10 @@ def main(args: argparse.Namespace) -> int:
               f"shift {g['mean_shift_deg']:+.2f} deg")
     pooled = (s.get("gain") or s.get("gain_provisional") or {}).get("pooled")
     if pooled:
-        lo, hi = pooled["mean_shift_ci95_deg"]
-        print(f"gain, pooled variance (sd {pooled['sd_deg']:.2f} deg, {pooled['df']} df): shift "
-              f"{pooled['mean_shift_deg']:+.2f} deg, 95 % CI [{lo:+.2f}, {hi:+.2f}], p = {pooled['p']:.3g}")
+        print(f"gain, {pooled_words(pooled)}")
+    flank = (s.get("gain") or {}).get("flanks")
+    if flank:
+        print(f"flanks' line fit: {shift(flank)}; {pooled_words(flank['pooled'])}")
     for name, g in s.get("shifts", {}).items():
         print(f"{name} against measured: {shift(g)}")
     reduced = s.get("reduced", {})
@@ -408,6 +425,13 @@ def spread(variant: dict[str, Any]) -> str:
     """A variant's run-to-run sd [deg] as text; '–' for a single run."""
     sd = variant["sd_deg"]
     return f"{sd:.2f}" if math.isfinite(sd) else "–"
+
+
+def pooled_words(pooled: dict[str, Any]) -> str:
+    """A :func:`pooled_shift` result in words."""
+    lo, hi = pooled["mean_shift_ci95_deg"]
+    return (f"pooled variance (sd {pooled['sd_deg']:.2f} deg, {pooled['df']} df): shift "
+            f"{pooled['mean_shift_deg']:+.2f} deg, 95 % CI [{lo:+.2f}, {hi:+.2f}], p = {pooled['p']:.3g}")
 
 
 def shift(gain: dict[str, Any]) -> str:

@@ -18,11 +18,15 @@ from analysis import model_error as M
 from analysis.errors import InputError
 
 
-def write_variant(results: Path, name: str, angles: list[float], heap: str = "full") -> None:
+def write_variant(results: Path, name: str, angles: list[float], heap: str = "full",
+                  flanks: list[float] | None = None) -> None:
+    """A finished variant; the flanks' angles default to Eq. 1's minus 2 deg."""
     d = M.variant_folder(results, name, heap)
     d.mkdir(parents=True)
     pd.DataFrame({"run_id": [f"{name}_{i}" for i in range(len(angles))], "status": "ok",
-                  "angle_height_deg": angles, "wall_time_s": 100.0}).to_csv(d / "responses.csv", index=False)
+                  "angle_height_deg": angles,
+                  "angle_profile_deg": [a - 2.0 for a in angles] if flanks is None else flanks,
+                  "wall_time_s": 100.0}).to_csv(d / "responses.csv", index=False)
     (d / "variant.json").write_text(json.dumps({"source": "test", "settings": {}, "factors": {},
                                                 "profile": "fast"}))
 
@@ -51,6 +55,26 @@ def test_gain_against_hand_computation(tmp_path: Path) -> None:
     assert pooled["mean_shift_ci95_deg"] == pytest.approx([-2.5 - stats.t.ppf(0.975, 4) * se,
                                                            -2.5 + stats.t.ppf(0.975, 4) * se])
     assert pooled["p"] == pytest.approx(stats.ttest_ind([28.0, 28.5, 29.0], [30.0, 31.0, 32.0]).pvalue)
+
+
+def test_flanks_shift_apart_from_eq1(tmp_path: Path) -> None:
+    # Eq. 1 moves by -2.5 deg; the flanks by -1 deg with a missing (NaN) fit left out
+    write_variant(tmp_path, "measured", [30.0, 31.0, 32.0], flanks=[27.0, 28.0, float("nan")])
+    write_variant(tmp_path, "extended", [28.0, 28.5, 29.0], flanks=[26.0, 26.5, 27.0])
+    s = M.summarize(tmp_path, 28.14)
+    f = s["gain"]["flanks"]
+    from scipy import stats
+    assert f["mean_shift_deg"] == pytest.approx(26.5 - 27.5)
+    assert f["welch_p"] == pytest.approx(stats.ttest_ind([26.0, 26.5, 27.0], [27.0, 28.0], equal_var=False).pvalue)
+    # pooled: ss = 0.5 + 0.5 = 1 on 3 df; se = sqrt(1/3 (1/2 + 1/3))
+    se = math.sqrt((1 / 3) * (1 / 2 + 1 / 3))
+    assert f["pooled"]["df"] == 3 and f["pooled"]["sd_deg"] == pytest.approx(math.sqrt(1 / 3))
+    assert f["pooled"]["mean_shift_ci95_deg"] == pytest.approx([-1 - stats.t.ppf(0.975, 3) * se,
+                                                                -1 + stats.t.ppf(0.975, 3) * se])
+    assert s["variants"]["measured"]["flanks"]["n"] == 2
+    assert s["variants"]["measured"]["profile"] == "fast"   # the run profile, not the flanks
+    assert s["variants"]["measured"]["flanks"]["mean_deg"] == pytest.approx(27.5)
+    assert s["gain"]["mean_shift_deg"] == pytest.approx(-2.5)
 
 
 def test_one_variant_alone_has_no_gain(tmp_path: Path) -> None:

@@ -311,6 +311,23 @@ def test_model_error_pooled_interval_beside_the_point_gain(tmp_path: Path) -> No
             "contains 0: no shift shown at these seeds.") in text
 
 
+def test_model_error_flanks_shift_beside_the_gain(tmp_path: Path) -> None:
+    write_model_error(tmp_path)
+    text = "\n".join(report.model_error_section(tmp_path))
+    assert "read by the line fitted to their flanks" not in text   # no flank record: no sentence
+    s = json.loads((tmp_path / "model_error" / "summary.json").read_text())
+    s["gain"]["flanks"] = {"mean_shift_deg": -1.55, "mean_shift_ci95_deg": [-4.13, 1.03], "welch_p": 0.137,
+                            "pooled": {"mean_shift_deg": -1.55, "mean_shift_ci95_deg": [-4.37, 1.27], "sd_deg": 0.97,
+                                       "df": 3, "p": 0.178}}
+    write_json(tmp_path / "model_error" / "summary.json", s)
+    text = "\n".join(report.model_error_section(tmp_path))
+    assert ("The same heaps read by the line fitted to their flanks (the profile angle, not the paper's Eq. 1): "
+            "mean shift -1.55°, Welch 95 % CI -4.13 to +1.03°, p = 0.137; the interval contains 0: no shift shown "
+            "at these seeds. With the run-to-run variance pooled over both variants (equal spreads assumed; sd "
+            "0.97°, 3 degrees of freedom), the shift's 95 % CI is -4.37 to +1.27°, p = 0.178; the interval contains "
+            "0: no shift shown at these seeds.") in text
+
+
 def test_model_error_reduced_heap_shift_without_errors(tmp_path: Path) -> None:
     write_model_error(tmp_path)
     s = json.loads((tmp_path / "model_error" / "summary.json").read_text())

@@ -899,7 +899,8 @@ def model_error_section(results: Path) -> list[str]:
     list of str
         Markdown lines from ``model_error/summary.json`` (a table per variant: runs,
         mean, sd, 95 % interval, error against the measured angle; each variant's inputs;
-        the gain with its Welch and pooled-variance intervals; every variant's shift and the
+        the gain with its Welch and pooled-variance intervals, the same for the flanks'
+        line-fit angle; every variant's shift and the
         2 x 2 fit; the same for the reduced heap if run, without errors; the grain's extents,
         sphericity and mass beside the measured ones), then ``model_error/bench.md`` and
         ``model_error/cause.md`` included if present.
@@ -927,6 +928,10 @@ def model_error_section(results: Path) -> list[str]:
         g = s.get("gain")
         if g:
             lines.append(f"Gain of the extension: {_error_change(g)}; {_shift_text(g)}.{_pooled_text(g)}")
+            if g.get("flanks"):
+                f = g["flanks"]
+                lines += ["", f"The same heaps read by the line fitted to their flanks (the profile angle, not "
+                              f"the paper's Eq. 1): {_shift_text(f)}.{_pooled_text(f)}"]
         elif s.get("gain_provisional"):
             p = s["gain_provisional"]
             lines.append(f"Gain of the extension so far, a point value from {p.get('n_measured')} `measured` and "
