@@ -14,7 +14,8 @@ PY=.venv/bin/python
 for v in measured shape_only inputs_only extended; do
     "$PY" -m analysis model-error run "$v" --heap reduced --profile fast --seeds 12 --workers 1
 done
-# full size: the error against 28.14 deg before and after
+# full size: the error against 28.14 deg before and after (a run left alone on the machine
+# goes faster with --threads 2: extended_03 was resumed that way from t = 1.65 s)
 "$PY" -m analysis model-error run extended --profile fast --seeds 3 --workers 2
 "$PY" -m analysis model-error run measured --profile fast --seeds 3 --workers 2
 "$PY" -m analysis model-error summary
