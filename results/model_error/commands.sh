@@ -3,7 +3,7 @@
 # finished runs are kept, unfinished ones go on from their checkpoints, which are
 # committed while a run is unfinished so that the next session can go on from it).
 # Full size (50 mm chassis, `fast` profile): about 3 h of one core per six-sphere run
-# and about 7 h per twelve-sphere run on this 2-core machine; reduced heap: 1-2 min each.
+# and about 8 h per twelve-sphere run on this 2-core machine; reduced heap: 1-2 min each.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 PY=.venv/bin/python
