@@ -165,6 +165,10 @@ def describe(angles: np.ndarray, target: float | None) -> dict[str, Any]:
     return out
 
 
+# the columns of a variant's responses.csv that the summary reads
+SUMMARY_COLUMNS = ("run_id", "status", "angle_height_deg", "angle_profile_deg", "wall_time_s")
+
+
 def compare(results: Path, heap: str, target: float | None) -> dict[str, Any]:
     """One heap's variants, their shifts against ``measured`` (2+ finished runs each) and the gain.
 
@@ -177,6 +181,10 @@ def compare(results: Path, heap: str, target: float | None) -> dict[str, Any]:
         if not (d / driver.RESPONSES).exists():
             continue
         r = pd.read_csv(d / driver.RESPONSES)
+        missing = [c for c in SUMMARY_COLUMNS if c not in r.columns]
+        if missing:
+            raise InputError(f"{d / driver.RESPONSES}: missing column(s) {', '.join(missing)}; "
+                             f"a variant's responses need {', '.join(SUMMARY_COLUMNS)} (the driver writes them)")
         ok = r[r["status"] == "ok"]
         if ok.empty:
             continue

@@ -31,6 +31,15 @@ def write_variant(results: Path, name: str, angles: list[float], heap: str = "fu
                                                 "profile": "fast"}))
 
 
+@pytest.mark.parametrize("column", M.SUMMARY_COLUMNS)
+def test_responses_without_a_column_name_it(tmp_path: Path, column: str) -> None:
+    write_variant(tmp_path, "measured", [30.0, 31.0])
+    path = M.variant_folder(tmp_path, "measured") / "responses.csv"
+    pd.read_csv(path).drop(columns=column).to_csv(path, index=False)
+    with pytest.raises(InputError, match=f"missing column\\(s\\) {column};"):
+        M.summarize(tmp_path, 28.14)
+
+
 def test_gain_against_hand_computation(tmp_path: Path) -> None:
     write_variant(tmp_path, "measured", [30.0, 31.0, 32.0])   # mean 31, sd 1
     write_variant(tmp_path, "extended", [28.0, 28.5, 29.0])   # mean 28.5, sd 0.5
