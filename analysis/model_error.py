@@ -63,7 +63,7 @@ from analysis import designs, driver, extension
 from analysis.errors import InputError
 from analysis.measured import load_measured, lookup
 from analysis.paths import FACTORS_CSV, MEASURED_CSV, RESULTS
-from analysis.tables import jsonable, read_factors
+from analysis.tables import jsonable, read_factors, read_table, require_columns
 
 VARIANTS = ("measured", "extended", "shape_only", "inputs_only")
 HEAPS = ("full", "reduced")
@@ -180,11 +180,8 @@ def compare(results: Path, heap: str, target: float | None) -> dict[str, Any]:
         d = variant_folder(results, variant, heap)
         if not (d / driver.RESPONSES).exists():
             continue
-        r = pd.read_csv(d / driver.RESPONSES)
-        missing = [c for c in SUMMARY_COLUMNS if c not in r.columns]
-        if missing:
-            raise InputError(f"{d / driver.RESPONSES}: missing column(s) {', '.join(missing)}; "
-                             f"a variant's responses need {', '.join(SUMMARY_COLUMNS)} (the driver writes them)")
+        r = read_table(d / driver.RESPONSES)
+        require_columns(r, SUMMARY_COLUMNS)
         ok = r[r["status"] == "ok"]
         if ok.empty:
             continue

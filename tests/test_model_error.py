@@ -36,7 +36,7 @@ def test_responses_without_a_column_name_it(tmp_path: Path, column: str) -> None
     write_variant(tmp_path, "measured", [30.0, 31.0])
     path = M.variant_folder(tmp_path, "measured") / "responses.csv"
     pd.read_csv(path).drop(columns=column).to_csv(path, index=False)
-    with pytest.raises(InputError, match=f"missing column\\(s\\) {column};"):
+    with pytest.raises(InputError, match=f"responses.csv: missing column '{column}';"):
         M.summarize(tmp_path, 28.14)
 
 
