@@ -8,6 +8,7 @@ Rows are named by their ``run_id`` when the table has one, else by their
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import re
@@ -27,7 +28,8 @@ SYMBOL_RE = re.compile(r"^[A-Z][0-9]*$")
 
 
 def read_table(path: str | Path) -> pd.DataFrame:
-    """Read a CSV table, rejecting a missing file, an empty table and repeated column names.
+    """Read a CSV table, rejecting a missing file, text that is not UTF-8, an empty table and
+    repeated column names.
 
     Parameters
     ----------
@@ -42,8 +44,14 @@ def read_table(path: str | Path) -> pd.DataFrame:
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such file")
-    with path.open(newline="") as fh:
-        header = next(csv.reader(fh), None)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            f"{path}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at offset {exc.start}); "
+            "save the table as a UTF-8 CSV file"
+        ) from None
+    header = next(csv.reader(io.StringIO(text, newline="")), None)
     if not header:
         raise InputError(f"{path}: empty file, expected a header line")
     seen: set[str] = set()
@@ -54,7 +62,7 @@ def read_table(path: str | Path) -> pd.DataFrame:
             raise InputError(f"{path}: column '{name}' appears more than once; each column must be unique")
         seen.add(name)
     try:
-        df = pd.read_csv(path, skipinitialspace=True)
+        df = pd.read_csv(path, skipinitialspace=True, encoding="utf-8")
     except (pd.errors.ParserError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: not a readable CSV table ({str(exc).splitlines()[0]})") from None
     df.columns = [str(c).strip() for c in df.columns]

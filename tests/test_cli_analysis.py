@@ -216,3 +216,93 @@ def test_json_has_nulls_not_nan_when_lack_of_fit_is_skipped(tmp_path):
     assert p.returncode == 0, p.stderr
     assert "NaN" not in p.stdout
     assert json.loads(p.stdout)["full"]["lack_of_fit_p"] is None
+
+
+# ---------------------------------------------------------------- tables that are not UTF-8
+# The probe of issue 19: bytes ff fe 00 (a UTF-16 byte-order mark, as Excel's "Unicode text"
+# writes) given as a table ended in a UnicodeDecodeError traceback, exit 1. Every command that
+# reads a table through analysis.tables.read_table must refuse it with the file named, exit 2.
+PROBE = b"\xff\xfe\x00"
+
+
+def _utf16(tmp_path: Path, source: Path | None = None, name: str = "utf16.csv") -> str:
+    """``source`` (default Table 3) saved as UTF-16 with its byte-order mark: ff fe, then 'r' 00 ..."""
+    f = tmp_path / name
+    f.write_bytes((source or T3).read_text(encoding="utf-8").encode("utf-16"))
+    assert f.read_bytes()[:2] == b"\xff\xfe"
+    return str(f)
+
+
+def test_a_table_that_is_not_utf8_is_refused_through_a_real_process(tmp_path):
+    f = tmp_path / "probe.csv"
+    f.write_bytes(PROBE)
+    p = cli("screen", str(f), "--response", "angle_deg")
+    assert p.returncode == 2, p.stderr
+    assert "Traceback" not in p.stderr and p.stdout == ""
+    assert p.stderr.strip().splitlines() == [f"error: {f}: not UTF-8 text (byte 0xff at offset 0); "
+                                             "save the table as a UTF-8 CSV file"]
+
+
+def _model_error_results(tmp_path: Path) -> str:
+    """A results folder whose one variant has a UTF-16 responses.csv."""
+    d = tmp_path / "results" / "model_error" / "measured"
+    d.mkdir(parents=True)
+    _utf16(d, name="responses.csv")
+    (d / "variant.json").write_text(json.dumps({"source": "test", "settings": {}, "factors": {}, "profile": "x"}))
+    return str(tmp_path / "results")
+
+
+# command words; "@" is replaced by the UTF-16 file (the argument that names the table)
+NOT_UTF8 = [
+    ["screen", "@", "--response", "angle_deg"],
+    ["rsm", "@", "--response", "angle_deg", "--factors", "E,F,G"],
+    ["verify", "@", "--response", "angle_deg", "--measured", "28.14"],
+    ["figures", "screen", "@", "--response", "angle_deg", "--out", "OUT"],
+    ["figures", "steepest", "@", "--response", "angle_deg", "--measured", "28.14", "--out", "OUT"],
+    ["figures", "rsm", "@", "--response", "angle_deg", "--factors", "E,F,G", "--out", "OUT"],
+    ["figures", "rsm", str(T6), "--response", "angle_deg", "--factors", "E,F,G", "--factors-csv", "@",
+     "--out", "OUT"],
+    ["design", "pb", "--base-seed", "1", "--out", "OUT/pb.csv", "--factors-csv", "@"],
+    ["design", "bbd", "--factors", "E,F,G", "--base-seed", "1", "--out", "OUT/bbd.csv", "--factors-csv", "@"],
+    ["run", "@", "--out", "OUT", "--profile", "tiny"],
+    ["calibrate", "--target", "28.14", "--out", "OUT/cal", "--backend", "fake", "--factors-csv", "@"],
+    ["model-error", "summary", "--results", "RESULTS"],
+]
+
+
+def _command_id(words: list[str]) -> str:
+    """e.g. 'figures rsm --factors-csv': the command words, and the option that names the table."""
+    head = [w for w in words[:2] if w[0] not in "@-/"]
+    return " ".join(head + [w for i, w in enumerate(words[:-1]) if words[i + 1] == "@" and w.startswith("--")])
+
+
+@pytest.mark.parametrize("words", NOT_UTF8, ids=_command_id)
+def test_every_command_refuses_a_table_that_is_not_utf8(tmp_path, capsys, words):
+    bad = _utf16(tmp_path)
+    out = tmp_path / "out"
+    results = _model_error_results(tmp_path) if "RESULTS" in words else ""
+    argv = [bad if w == "@" else w.replace("OUT", str(out)) if "OUT" in w else results if w == "RESULTS" else w
+            for w in words]
+    named = bad if "@" in words else str(Path(results) / "model_error" / "measured" / "responses.csv")
+    code, stdout, err = run_main(capsys, *argv)
+    assert code == 2, err
+    assert err == f"error: {named}: not UTF-8 text (byte 0xff at offset 0); save the table as a UTF-8 CSV file\n"
+    assert stdout == ""
+    assert not out.exists() or not any(p.is_file() for p in out.rglob("*"))  # nothing written
+
+
+# Not fixed: these two commands read their CSVs with their own readers (pandas directly in
+# analysis/discrepancy.py `_read_raw` and analysis/measured.py `load_measured`), not through
+# analysis.tables.read_table, and those modules are being moved on another branch. The fix is to
+# add UnicodeDecodeError to the `except` of each reader (or to read through read_table).
+@pytest.mark.xfail(strict=True, raises=UnicodeDecodeError,
+                   reason="discrepancy and measured.py read CSVs with pandas directly (issue 19; see comment)")
+@pytest.mark.parametrize("words", [
+    ["discrepancy", "--measured", "@", "--simulated", "@"],
+    ["model-error", "summary", "--results", "RESULTS", "--measured", "@"],
+], ids=["discrepancy", "model-error --measured"])
+def test_commands_with_their_own_csv_reader_refuse_a_table_that_is_not_utf8(tmp_path, capsys, words):
+    bad = _utf16(tmp_path)
+    argv = [bad if w == "@" else str(tmp_path / "results") if w == "RESULTS" else w for w in words]
+    code, _, err = run_main(capsys, *argv)
+    assert code == 2 and f"{bad}: not UTF-8" in err
