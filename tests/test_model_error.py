@@ -31,6 +31,47 @@ def write_variant(results: Path, name: str, angles: list[float], heap: str = "fu
                                                 "profile": "fast"}))
 
 
+# ---------------------------------------------------------------- Student's t without scipy
+# The code takes its p-values and quantiles from scipy; the test computes them another way:
+# closed forms of the t distribution's CDF for 1 and 4 degrees of freedom, and for other
+# (also non-integer, Welch) degrees of freedom Simpson's rule on the density
+#   f(x) = Γ((ν+1)/2) / (√(νπ) Γ(ν/2)) · (1 + x²/ν)^(−(ν+1)/2),
+# with quantiles by bisection. The helpers are checked against printed table values first.
+# Source of the table values: any two-sided t table (e.g. NIST/SEMATECH e-Handbook, 1.4.2.3.4,
+# upper 0.025 critical values): ν = 1: 12.706, 3: 3.182, 4: 2.776, 8: 2.306.
+T975 = {1: 12.706, 3: 3.182, 4: 2.776, 8: 2.306}
+
+
+def t_two_sided_p(t: float, nu: float, n: int = 20000) -> float:
+    """P(|T_ν| > |t|) = 1 − 2 ∫_0^|t| f(x) dx, Simpson's rule with ``n`` intervals."""
+    x = np.linspace(0.0, abs(t), n + 1)
+    c = math.gamma((nu + 1) / 2) / (math.sqrt(nu * math.pi) * math.gamma(nu / 2))
+    f = c * (1 + x**2 / nu) ** (-(nu + 1) / 2)
+    h = abs(t) / n
+    integral = h / 3 * (f[0] + f[-1] + 4 * f[1:-1:2].sum() + 2 * f[2:-1:2].sum())
+    return 1.0 - 2.0 * integral
+
+
+def t_quantile_975(nu: float) -> float:
+    """The t with P(T_ν > t) = 0.025, by bisection on :func:`t_two_sided_p`."""
+    lo, hi = 0.0, 100.0
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if t_two_sided_p(mid, nu) > 0.05 else (lo, mid)
+    return (lo + hi) / 2
+
+
+def test_the_t_helpers_against_closed_forms_and_the_table() -> None:
+    for nu, q in T975.items():
+        assert t_quantile_975(nu) == pytest.approx(q, abs=5e-4), nu
+    # ν = 1 (Cauchy): P(|T| > t) = 1 − 2 arctan(t)/π; at t = 1 exactly 1/2
+    assert t_two_sided_p(1.0, 1) == pytest.approx(0.5, abs=1e-12)
+    # ν = 4: F(t) = 1/2 + (3/8) · t/√(1 + t²/4) · (1 − t²/(12 (1 + t²/4)))
+    t = 3.0
+    cdf = 0.5 + 3 / 8 * t / math.sqrt(1 + t**2 / 4) * (1 - t**2 / (12 * (1 + t**2 / 4)))
+    assert t_two_sided_p(t, 4) == pytest.approx(2 * (1 - cdf), abs=1e-12)
+
+
 @pytest.mark.parametrize("column", M.SUMMARY_COLUMNS)
 def test_responses_without_a_column_name_it(tmp_path: Path, column: str) -> None:
     write_variant(tmp_path, "measured", [30.0, 31.0])
@@ -52,18 +93,24 @@ def test_gain_against_hand_computation(tmp_path: Path) -> None:
     se = math.sqrt(1 / 3 + 0.25 / 3)
     dof = se ** 4 / ((1 / 3) ** 2 / 2 + (0.25 / 3) ** 2 / 2)
     assert dof == pytest.approx(2.941, abs=1e-3)
-    from scipy import stats
-    half = stats.t.ppf(0.975, dof) * se
+    # t = 2.5 / se = 3.873 on 2.941 df; quantile and p from the density (helpers above)
+    half = t_quantile_975(dof) * se
     assert g["mean_shift_deg"] == pytest.approx(-2.5)
-    assert g["mean_shift_ci95_deg"] == pytest.approx([-2.5 - half, -2.5 + half])
-    assert g["welch_p"] == pytest.approx(2 * stats.t.sf(2.5 / se, dof))
-    # pooled: s^2 = (2 + 0.5) / 4 = 0.625, se^2 = 0.625 (1/3 + 1/3), 4 df; p as scipy's Student test
+    assert g["mean_shift_ci95_deg"] == pytest.approx([-2.5 - half, -2.5 + half], abs=1e-6)
+    assert g["welch_p"] == pytest.approx(t_two_sided_p(2.5 / se, dof), abs=1e-9)
+    assert 0.02 < g["welch_p"] < 0.05   # between the 4-df (0.018) and 2-df (0.061) p of t = 3.873
+    # pooled: s^2 = (2 + 0.5) / 4 = 0.625, se^2 = 0.625 (1/3 + 1/3) = 5/12, 4 df, t = 2.5/se = √15;
+    # two-sided p from the 4-df closed form F(t) = 1/2 + (3/8) t/√(1+t²/4) (1 − t²/(12(1+t²/4))):
+    # F(√15) = 1/2 + 0.375 · 1.777047 · 0.736842 = 0.991026, p = 0.017948
     pooled = g["pooled"]
     se = math.sqrt(0.625 * 2 / 3)
     assert pooled["df"] == 4 and pooled["sd_deg"] == pytest.approx(math.sqrt(0.625))
-    assert pooled["mean_shift_ci95_deg"] == pytest.approx([-2.5 - stats.t.ppf(0.975, 4) * se,
-                                                           -2.5 + stats.t.ppf(0.975, 4) * se])
-    assert pooled["p"] == pytest.approx(stats.ttest_ind([28.0, 28.5, 29.0], [30.0, 31.0, 32.0]).pvalue)
+    assert pooled["mean_shift_ci95_deg"] == pytest.approx([-2.5 - T975[4] * se, -2.5 + T975[4] * se], abs=5e-4)
+    t = math.sqrt(15)
+    assert 2.5 / se == pytest.approx(t)
+    cdf = 0.5 + 3 / 8 * t / math.sqrt(1 + t**2 / 4) * (1 - t**2 / (12 * (1 + t**2 / 4)))
+    assert pooled["p"] == pytest.approx(2 * (1 - cdf), rel=1e-9)
+    assert pooled["p"] == pytest.approx(0.017948, abs=5e-7)
 
 
 def test_flanks_shift_apart_from_eq1(tmp_path: Path) -> None:
@@ -72,14 +119,17 @@ def test_flanks_shift_apart_from_eq1(tmp_path: Path) -> None:
     write_variant(tmp_path, "extended", [28.0, 28.5, 29.0], flanks=[26.0, 26.5, 27.0])
     s = M.summarize(tmp_path, 28.14)
     f = s["gain"]["flanks"]
-    from scipy import stats
     assert f["mean_shift_deg"] == pytest.approx(26.5 - 27.5)
-    assert f["welch_p"] == pytest.approx(stats.ttest_ind([26.0, 26.5, 27.0], [27.0, 28.0], equal_var=False).pvalue)
+    # Welch by hand: variances 0.25 (n 3) and 0.5 (n 2): se² = 0.25/3 + 0.5/2 = 1/3, t = −1/√(1/3) = −√3;
+    # dof = (1/3)² / ((1/12)²/2 + (1/4)²/1) = 1.6842
+    va, vb = 0.5 / 2, 0.25 / 3
+    dof = (va + vb) ** 2 / (va**2 / 1 + vb**2 / 2)
+    assert dof == pytest.approx(1.6842, abs=1e-4)
+    assert f["welch_p"] == pytest.approx(t_two_sided_p(math.sqrt(3), dof), abs=1e-9)
     # pooled: ss = 0.5 + 0.5 = 1 on 3 df; se = sqrt(1/3 (1/2 + 1/3))
     se = math.sqrt((1 / 3) * (1 / 2 + 1 / 3))
     assert f["pooled"]["df"] == 3 and f["pooled"]["sd_deg"] == pytest.approx(math.sqrt(1 / 3))
-    assert f["pooled"]["mean_shift_ci95_deg"] == pytest.approx([-1 - stats.t.ppf(0.975, 3) * se,
-                                                                -1 + stats.t.ppf(0.975, 3) * se])
+    assert f["pooled"]["mean_shift_ci95_deg"] == pytest.approx([-1 - T975[3] * se, -1 + T975[3] * se], abs=5e-4)
     assert s["variants"]["measured"]["flanks"]["n"] == 2
     assert s["variants"]["measured"]["profile"] == "fast"   # the run profile, not the flanks
     assert s["variants"]["measured"]["flanks"]["mean_deg"] == pytest.approx(27.5)
@@ -102,11 +152,12 @@ def test_single_runs_give_a_point_gain_without_interval(tmp_path: Path) -> None:
                                                    "abs_error_after_deg": 0.14, "abs_error_reduction_deg": 1.72,
                                                    "mean_shift_deg": -2.0})
     # the single run adds no degree of freedom: s^2 = 0.5 / 1, se = s sqrt(1 + 1/2)
-    from scipy import stats
     se = math.sqrt(0.5 * 1.5)
     assert pooled["df"] == 1 and pooled["sd_deg"] == pytest.approx(math.sqrt(0.5))
     assert pooled["mean_shift_ci95_deg"] == pytest.approx([-2 - 12.7062 * se, -2 + 12.7062 * se], abs=1e-3)
-    assert pooled["p"] == pytest.approx(2 * stats.t.sf(2 / se, 1))
+    # 1 df is Cauchy: P(|T| > t) = 1 − 2 arctan(t)/π, t = 2/√0.75 = 2.3094, arctan 1.16216 -> p = 0.2601
+    assert pooled["p"] == pytest.approx(1 - 2 * math.atan(2 / se) / math.pi, rel=1e-9)
+    assert pooled["p"] == pytest.approx(0.2601, abs=5e-5)
     write_variant(tmp_path, "measured", [31.0], heap="reduced")
     write_variant(tmp_path, "extended", [29.0], heap="reduced")
     assert "gain_provisional" not in M.summarize(tmp_path, 28.14)["reduced"]   # no target, no error there
@@ -154,9 +205,8 @@ def test_reduced_heap_gives_the_shift_apart_and_no_error(tmp_path: Path) -> None
     # Welch by hand: var 5/3 over 4 and 4 over 3
     va, vb = (5 / 3) / 4, 4.0 / 3
     dof = (va + vb) ** 2 / (va ** 2 / 3 + vb ** 2 / 2)
-    from scipy import stats
-    half = stats.t.ppf(0.975, dof) * math.sqrt(va + vb)
-    assert r["gain"]["mean_shift_ci95_deg"] == pytest.approx([2.5 - half, 2.5 + half])
+    half = t_quantile_975(dof) * math.sqrt(va + vb)
+    assert r["gain"]["mean_shift_ci95_deg"] == pytest.approx([2.5 - half, 2.5 + half], abs=1e-6)
 
 
 def test_no_reduced_runs_no_reduced_key(tmp_path: Path) -> None:
@@ -176,9 +226,8 @@ def test_shifts_of_every_part_against_measured(tmp_path: Path) -> None:
     r = M.summarize(tmp_path, 28.14)["reduced"]
     assert set(r["shifts"]) == {"shape_only"} and "gain" not in r
     se = math.sqrt(2 / 3)  # equal variances 1 and n 3: Welch dof 4
-    from scipy import stats
     assert r["shifts"]["shape_only"]["mean_shift_ci95_deg"] == pytest.approx(
-        [-3 - stats.t.ppf(0.975, 4) * se, -3 + stats.t.ppf(0.975, 4) * se])
+        [-3 - T975[4] * se, -3 + T975[4] * se], abs=5e-4)
 
 
 def test_parts_take_grain_and_inputs_from_their_sides(tmp_path: Path) -> None:
@@ -205,12 +254,13 @@ def test_two_by_two_parts_against_cell_means(tmp_path: Path) -> None:
     assert t["shape"]["effect_deg"] == pytest.approx(-1.0) and t["inputs"]["effect_deg"] == pytest.approx(-3.0)
     assert t["shape:inputs"]["effect_deg"] == pytest.approx(25 - 30 - 28 + 31)
     # pooled variance 1 on 12 - 4 = 8 dof; se of a difference of two cells sqrt(2/3), of the contrast sqrt(4/3)
-    from scipy import stats
-    q = stats.t.ppf(0.975, 8)
+    q = T975[8]
     assert parts["df_resid"] == 8 and parts["residual_sd_deg"] == pytest.approx(1.0)
-    assert t["shape"]["ci95_deg"] == pytest.approx([-1 - q * math.sqrt(2 / 3), -1 + q * math.sqrt(2 / 3)])
-    assert t["shape:inputs"]["ci95_deg"] == pytest.approx([-2 - q * math.sqrt(4 / 3), -2 + q * math.sqrt(4 / 3)])
-    assert t["inputs"]["p_value"] == pytest.approx(2 * stats.t.sf(3 / math.sqrt(2 / 3), 8))
+    assert t["shape"]["ci95_deg"] == pytest.approx([-1 - q * math.sqrt(2 / 3), -1 + q * math.sqrt(2 / 3)], abs=5e-4)
+    assert t["shape:inputs"]["ci95_deg"] == pytest.approx([-2 - q * math.sqrt(4 / 3), -2 + q * math.sqrt(4 / 3)],
+                                                          abs=5e-4)
+    # t = 3/√(2/3) = 3.674 on 8 df
+    assert t["inputs"]["p_value"] == pytest.approx(t_two_sided_p(3 / math.sqrt(2 / 3), 8), abs=1e-9)
 
 
 def test_no_parts_without_all_four(tmp_path: Path) -> None:
