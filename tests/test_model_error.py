@@ -1,7 +1,8 @@
 """The model-error study's comparison of variants (hand-made run tables; no YADE).
 
 Responses are written by the test (stand-ins for finished runs, by design); the gain
-and its Welch interval are checked against a hand computation.
+and its Welch interval are checked against a hand computation, p-values and t quantiles
+against closed forms, a printed t table and ``tests/hand_stats.py`` (never scipy's call).
 """
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ import pytest
 
 from analysis import model_error as M
 from analysis.errors import InputError
+from tests.hand_stats import T975, t_quantile_975, t_two_sided_p
 
 
 def write_variant(results: Path, name: str, angles: list[float], heap: str = "full",
@@ -31,37 +33,9 @@ def write_variant(results: Path, name: str, angles: list[float], heap: str = "fu
                                                 "profile": "fast"}))
 
 
-# ---------------------------------------------------------------- Student's t without scipy
-# The code takes its p-values and quantiles from scipy; the test computes them another way:
-# closed forms of the t distribution's CDF for 1 and 4 degrees of freedom, and for other
-# (also non-integer, Welch) degrees of freedom Simpson's rule on the density
-#   f(x) = Γ((ν+1)/2) / (√(νπ) Γ(ν/2)) · (1 + x²/ν)^(−(ν+1)/2),
-# with quantiles by bisection. The helpers are checked against printed table values first.
-# Source of the table values: any two-sided t table (e.g. NIST/SEMATECH e-Handbook, 1.4.2.3.4,
-# upper 0.025 critical values): ν = 1: 12.706, 3: 3.182, 4: 2.776, 8: 2.306.
-T975 = {1: 12.706, 3: 3.182, 4: 2.776, 8: 2.306}
-
-
-def t_two_sided_p(t: float, nu: float, n: int = 20000) -> float:
-    """P(|T_ν| > |t|) = 1 − 2 ∫_0^|t| f(x) dx, Simpson's rule with ``n`` intervals."""
-    x = np.linspace(0.0, abs(t), n + 1)
-    c = math.gamma((nu + 1) / 2) / (math.sqrt(nu * math.pi) * math.gamma(nu / 2))
-    f = c * (1 + x**2 / nu) ** (-(nu + 1) / 2)
-    h = abs(t) / n
-    integral = h / 3 * (f[0] + f[-1] + 4 * f[1:-1:2].sum() + 2 * f[2:-1:2].sum())
-    return 1.0 - 2.0 * integral
-
-
-def t_quantile_975(nu: float) -> float:
-    """The t with P(T_ν > t) = 0.025, by bisection on :func:`t_two_sided_p`."""
-    lo, hi = 0.0, 100.0
-    for _ in range(60):
-        mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if t_two_sided_p(mid, nu) > 0.05 else (lo, mid)
-    return (lo + hi) / 2
-
-
 def test_the_t_helpers_against_closed_forms_and_the_table() -> None:
+    """The p-values and quantiles below come from tests/hand_stats.py (Simpson on the t density),
+    not from scipy as the code's do; the helpers first reproduce a printed t table and closed forms."""
     for nu, q in T975.items():
         assert t_quantile_975(nu) == pytest.approx(q, abs=5e-4), nu
     # ν = 1 (Cauchy): P(|T| > t) = 1 − 2 arctan(t)/π; at t = 1 exactly 1/2
