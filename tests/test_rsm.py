@@ -13,6 +13,7 @@ from statsmodels.stats.anova import anova_lm
 from analysis import rsm
 from analysis.errors import InputError
 from analysis.tables import read_table
+from tests.hand_stats import t_two_sided_p
 
 DATA = Path(__file__).parent / "data"
 FEG = ["E", "F", "G"]
@@ -39,6 +40,109 @@ TABLE8_FIT = {"model_ss": 167.04, "resid_ss": 1.09, "lof_ss": 1.03, "pe_ss": 0.0
 def _eq5(e, f, g):
     """Source: paper, Eq. (5), actual units."""
     return -14.25 + 37.88 * e + 133.56 * f + 7.25 * g + 72.50 * e * f + 175.83 * e * g - 66.69 * e**2 - 173.86 * f**2
+
+
+# ---------------------------------------------------------------- an independent fit, by hand
+# numpy least squares on the coded design matrix, with DESIGN.md's formulas written out; it
+# shares no code with analysis.rsm. The test right after shows it reproduces the paper's
+# Tables 7 and 8 to their printed digits, so the figures it gives for other tables (the printed
+# Table 6, the p-values the paper rounds to "<0.0001") are checked values, not the code's output.
+FULL_TERMS = ["E", "F", "G", "E:F", "E:G", "F:G", "E^2", "F^2", "G^2"]
+REDUCED_TERMS = ["E", "F", "G", "E:F", "E:G", "E^2", "F^2"]  # Table 8's terms
+
+
+def _coded(t: pd.DataFrame) -> dict[str, np.ndarray]:
+    """x = (X - centre) / half-range, the centre and half-range from the column's min and max."""
+    out = {}
+    for sym in FEG:
+        v = t[sym].to_numpy(float)
+        out[sym] = (v - (v.min() + v.max()) / 2) / ((v.max() - v.min()) / 2)
+    return out
+
+
+def _column(x: dict[str, np.ndarray], term: str) -> np.ndarray:
+    if term.endswith("^2"):
+        return x[term[0]] ** 2
+    if ":" in term:
+        a, b = term.split(":")
+        return x[a] * x[b]
+    return x[term]
+
+
+def _lstsq(x: dict[str, np.ndarray], y: np.ndarray, terms: list[str]) -> tuple[float, np.ndarray]:
+    X = np.column_stack([np.ones(len(y))] + [_column(x, t) for t in terms])
+    beta = np.linalg.lstsq(X, y, rcond=None)[0]
+    e = y - X @ beta
+    return float(e @ e), X
+
+
+def _hand(t: pd.DataFrame, terms: list[str]) -> dict:
+    """ANOVA and fit statistics of the model ``terms`` (coded units) by DESIGN.md's formulas.
+
+    Type III SS of a term = SSE without it - SSE with it; F = SS / MS_resid, p from t² with the
+    residual df (tests/hand_stats.py); pure error from the 3 centre runs (2 df), lack of fit
+    p = P(F(d, 2) > F) = 1 - (1 + 2/(d F))^(-d/2) (closed form for 2 denominator df);
+    PRESS = Σ(e_i / (1 - h_ii))²; adequate precision = (max ŷ - min ŷ) / √(p MS_resid / n) with
+    p the model's parameters, intercept included (that p gives the paper's 39.962 and 41.084).
+    """
+    y, x = t["angle_deg"].to_numpy(float), _coded(t)
+    n = len(y)
+    sse, X = _lstsq(x, y, terms)
+    p = X.shape[1]
+    df = n - p
+    mse = sse / df
+    anova = {}
+    for term in terms:
+        ss = _lstsq(x, y, [u for u in terms if u != term])[0] - sse
+        anova[term] = {"sum_sq": ss, "p_value": t_two_sided_p(np.sqrt(ss / mse), df)}
+    H = X @ np.linalg.solve(X.T @ X, X.T)
+    fitted, h = H @ y, np.diag(H)
+    press = float((((y - fitted) / (1 - h)) ** 2).sum())
+    sst = float(((y - y.mean()) ** 2).sum())
+    centre = np.all([np.abs(x[s]) < 1e-9 for s in FEG], axis=0)
+    pe = float(((y[centre] - y[centre].mean()) ** 2).sum())
+    assert centre.sum() == 3
+    lof, d = sse - pe, df - 2
+    f_lof = (lof / d) / (pe / 2)
+    return {"anova": anova, "model_ss": sst - sse, "resid_ss": sse, "lof_ss": lof, "pe_ss": pe, "total_ss": sst,
+            "r2": 1 - sse / sst, "r2_adj": 1 - (sse / df) / (sst / (n - 1)), "r2_pred": 1 - press / sst,
+            "std_dev": float(np.sqrt(mse)), "cv_pct": 100 * float(np.sqrt(mse)) / y.mean(),
+            "adeq_precision": (fitted.max() - fitted.min()) / np.sqrt(p * mse / n),
+            "lack_of_fit_p": 1 - (1 + 2 / (d * f_lof)) ** (-d / 2)}
+
+
+def test_the_hand_fit_reproduces_tables_7_and_8():
+    """The hand fit of Table 6 as analysed gives every printed figure of Tables 7 and 8 (sourced),
+    except Table 8's E:F p-value (printed 0.0396; 0.0369 by hand and by the code)."""
+    t = pd.read_csv(DATA / "paper_table6_bbd_analysed.csv")
+    for terms, table, fit in ((FULL_TERMS, TABLE7, TABLE7_FIT), (REDUCED_TERMS, TABLE8, TABLE8_FIT)):
+        h = _hand(t, terms)
+        for term, (ss, p) in table.items():
+            assert h["anova"][term]["sum_sq"] == pytest.approx(ss, abs=_digits(ss)), term
+            if p == 0.0001:
+                assert h["anova"][term]["p_value"] < 0.0001, term
+            elif (terms, term) != (REDUCED_TERMS, "E:F"):
+                assert h["anova"][term]["p_value"] == pytest.approx(p, abs=_digits(p)), term
+        for key, value in fit.items():
+            assert h[key] == pytest.approx(value, abs=_digits(value)), key
+    assert _hand(t, REDUCED_TERMS)["anova"]["E:F"]["p_value"] == pytest.approx(0.0369, abs=5e-5)
+
+
+@pytest.mark.parametrize("name", ["paper_table6_bbd_analysed.csv", "paper_table6_bbd.csv"])
+def test_the_code_equals_the_hand_fit(name):
+    """Every ANOVA and fit figure of the code (full and reduced model) equals the hand fit's to
+    1e-6 (the p-values to 1e-6 absolute: Simpson's rule in tests/hand_stats.py)."""
+    t = read_table(DATA / name)
+    r = rsm.analyse(t, "angle_deg", FEG, target=28.14)
+    for key, terms in (("full", FULL_TERMS), ("reduced", REDUCED_TERMS)):
+        h, got = _hand(pd.read_csv(DATA / name), terms), r[key]
+        assert got["terms"] == terms
+        for term in terms:
+            assert got["anova"][term]["sum_sq"] == pytest.approx(h["anova"][term]["sum_sq"], rel=1e-9, abs=1e-9)
+            assert got["anova"][term]["p_value"] == pytest.approx(h["anova"][term]["p_value"], abs=1e-6)
+        figures = _fit_figures(got) | {"std_dev": got["std_dev"]}
+        for k, v in figures.items():
+            assert v == pytest.approx(h[k], rel=1e-6), (key, k)
 
 
 @pytest.fixture(scope="module")
@@ -88,9 +192,13 @@ def test_table7_and_table8_reproduced_from_table6_as_analysed(analysed):
     _check(full, TABLE7, TABLE7_FIT)
     assert reduced["terms"] == ["E", "F", "G", "E:F", "E:G", "E^2", "F^2"]  # FG and G² dropped
     _check(reduced, TABLE8, TABLE8_FIT, skip_p=("E:F",))
+    # 0.0369 and the std. dev. 0.3946 (not printed; Table 8's residual MS 0.16 gives 0.40) were
+    # first copied from the code; the hand fit gives both (test_the_hand_fit_reproduces_...).
     assert reduced["anova"]["E:F"]["p_value"] == pytest.approx(0.0369, abs=5e-5)
     assert analysed["full"]["anova_summary"]["model"]["p_value"] < 0.0001
     assert reduced["std_dev"] == pytest.approx(0.3946, abs=1e-4)
+    assert _hand(pd.read_csv(DATA / "paper_table6_bbd_analysed.csv"), REDUCED_TERMS)["std_dev"] == pytest.approx(
+        0.3946, abs=1e-4)
 
 
 def test_printed_table6_differs_from_tables7_8_beyond_rounding(printed):
@@ -108,7 +216,23 @@ def test_printed_table6_differs_from_tables7_8_beyond_rounding(printed):
     (Table 8: pred R² 0.955 vs 0.957, CV 1.39 vs 1.34, AP 41.084 vs 42.380, LOF p 0.1347 vs 0.1432.)
     R², adj. R², E's SS and the EF, EG sums of squares agree. A change of run 10 alone by −0.10°
     (to 27.83°) reproduces every figure (test above), so the paper's analysis used 27.83°.
+
+    The refit column was first taken from the code's output; it has since been recomputed
+    independently (the hand fit ``_hand``: numpy least squares, DESIGN.md's formulas) and is
+    right -- asserted here for the hand fit as well as for the code. By hand, too: run 10 sits at
+    x_F = +1, x_G = −1, so its +0.10° moves Σ x_F y by +0.10 and Σ x_G y by −0.10; with the BBD's
+    orthogonal linear columns (Σ x² = 8) SS_F = (Σ x_F y)²/8 goes from 21.06 to 21.39.
     """
+    h = _hand(pd.read_csv(DATA / "paper_table6_bbd.csv"), FULL_TERMS)
+    hr = _hand(pd.read_csv(DATA / "paper_table6_bbd.csv"), REDUCED_TERMS)
+    for got, value in ((h["anova"]["F"]["sum_sq"], 21.39), (h["anova"]["G"]["sum_sq"], 25.56),
+                       (h["anova"]["F:G"]["sum_sq"], 0.14), (h["r2_pred"], 0.945), (h["cv_pct"], 1.25),
+                       (h["adeq_precision"], 41.541), (h["lack_of_fit_p"], 0.1416), (hr["adeq_precision"], 42.380)):
+        assert got == pytest.approx(value, abs=_digits(value))
+    y = pd.read_csv(DATA / "paper_table6_bbd.csv")["angle_deg"].to_numpy()
+    x_f = _coded(pd.read_csv(DATA / "paper_table6_bbd.csv"))["F"]
+    assert (x_f @ y) ** 2 / 8 == pytest.approx(21.39, abs=0.005) and (x_f @ y - 0.10) ** 2 / 8 == pytest.approx(
+        TABLE7["F"][0], abs=0.005)
     f, r = printed["full"], printed["reduced"]
     assert f["anova"]["F"]["sum_sq"] == pytest.approx(21.39, abs=0.005)
     assert f["anova"]["G"]["sum_sq"] == pytest.approx(25.56, abs=0.005)
@@ -153,8 +277,14 @@ def test_equation5_predictions(analysed, printed):
     for term, value in (("Intercept", -14.25), ("E", 37.88), ("F", 133.56), ("G", 7.25), ("E:F", 72.50),
                         ("E:G", 175.83), ("E^2", -66.69), ("F^2", -173.86)):
         assert c[term] == pytest.approx(value, abs=0.006), term
-    # Eq. (4) (full model) prints G² as 247.53; the fit gives 274.53 (digits swapped).
-    assert analysed["full"]["coef_actual"]["G^2"] == pytest.approx(274.53, abs=0.01)
+    # Eq. (4) (full model) prints G² as 247.53; the fit gives 274.53 (digits swapped). By hand:
+    # numpy least squares of the full quadratic in actual units on Table 6 as analysed.
+    t = pd.read_csv(DATA / "paper_table6_bbd_analysed.csv")
+    e, f, g = (t[s].to_numpy(float) for s in FEG)
+    X = np.column_stack([np.ones(len(t)), e, f, g, e * f, e * g, f * g, e**2, f**2, g**2])
+    beta = np.linalg.lstsq(X, t["angle_deg"].to_numpy(float), rcond=None)[0]
+    assert beta[-1] == pytest.approx(274.537, abs=0.001)
+    assert analysed["full"]["coef_actual"]["G^2"] == pytest.approx(beta[-1], abs=1e-6)
 
 
 def test_type3_matches_statsmodels_on_unbalanced_data():
@@ -293,8 +423,18 @@ def test_optimum_is_on_the_surface_inside_the_cube_and_closest_to_centre(analyse
     assert lo_pi < o["predicted"] < hi_pi and o["prediction_interval_level"] == 0.95
     for s, (smin, smax) in o["solution_set"].items():
         assert smin <= o[s] <= smax
-    # E cannot be below ~0.23 anywhere on the surface inside the region (F, G at their highs)
-    assert o["solution_set"]["E"][0] == pytest.approx(0.2296, abs=0.002)
+    # E cannot be below ~0.23 anywhere on the surface inside the region. By hand from the paper's
+    # Eq. (5): bisect the smallest E at which the maximum of θ over the (F, G) rectangle (a
+    # 1401 x 601 grid) reaches 28.14: 0.22967, at G = 0.10 and F = 0.432 (θ falls again towards
+    # F = 0.45: ∂θ/∂F = 133.56 + 72.5 E − 347.72 F). Eq. (5) and the fit agree within 0.002°
+    # and ∂θ/∂E ≈ 56 °/unit there, so the two can differ by about 4e-5 in E.
+    fg = np.meshgrid(np.linspace(0.31, 0.45, 1401), np.linspace(0.04, 0.10, 601), indexing="ij")
+    lo_e, hi_e = 0.20, 0.30
+    for _ in range(40):
+        mid = (lo_e + hi_e) / 2
+        lo_e, hi_e = (lo_e, mid) if _eq5(mid, *fg).max() >= 28.14 else (mid, hi_e)
+    assert hi_e == pytest.approx(0.22967, abs=1e-5)
+    assert o["solution_set"]["E"][0] == pytest.approx(hi_e, abs=5e-4)
 
 
 def test_reference_rule_returns_a_reference_point_on_the_surface():
