@@ -30,10 +30,15 @@ def t_two_sided_p(t: float, nu: float, n: int = 20000) -> float:
     return 1.0 - 2.0 * h / 3 * (f[0] + f[-1] + 4 * f[1:-1:2].sum() + 2 * f[2:-1:2].sum())
 
 
-def t_quantile_975(nu: float) -> float:
-    """The t with P(T_ν > t) = 0.025, by bisection on :func:`t_two_sided_p`."""
-    lo, hi = 0.0, 100.0
-    for _ in range(60):
+def t_upper_quantile(q: float, nu: float) -> float:
+    """The t >= 0 with P(T_ν > t) = q (0 < q <= 1/2), by bisection on :func:`t_two_sided_p`."""
+    lo, hi = 0.0, 1000.0
+    for _ in range(70):
         mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if t_two_sided_p(mid, nu) > 0.05 else (lo, mid)
+        lo, hi = (mid, hi) if t_two_sided_p(mid, nu) > 2 * q else (lo, mid)
     return (lo + hi) / 2
+
+
+def t_quantile_975(nu: float) -> float:
+    """The t with P(T_ν > t) = 0.025."""
+    return t_upper_quantile(0.025, nu)

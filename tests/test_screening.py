@@ -1,4 +1,10 @@
-"""Plackett–Burman screening against the paper, hand-computed cases and planted effects."""
+"""Plackett–Burman screening against the paper, hand-computed cases and planted effects.
+
+Reference values are the paper's (Table 4, named), hand computations written out in the test
+(effects as mean(+) − mean(−) with numpy, SS = N·effect²/4, t and F by their definitions), and
+p-values and t quantiles from closed forms or ``tests/hand_stats.py``, never from the scipy
+call the code makes.
+"""
 from __future__ import annotations
 
 from pathlib import Path
@@ -7,11 +13,11 @@ import numpy as np
 import pandas as pd
 import pyDOE3
 import pytest
-from scipy import stats
 
 from analysis import screening
 from analysis.errors import InputError
 from analysis.tables import read_table
+from tests.hand_stats import t_upper_quantile
 
 DATA = Path(__file__).parent / "data"
 FACTORS = list("ABCDEFGH")
@@ -49,6 +55,47 @@ def test_table4_from_table3_as_analysed():
     assert r["effects"]["F"]["p_value"] == pytest.approx(0.0600, abs=0.0005)
 
 
+def test_table4_by_hand():
+    """The figures above that are not printed in Table 4 (C's −1.655, the total 710.59, F's
+    p = 0.060) were first read off the code; recomputed here by hand from Table 3 as analysed,
+    they are right, and so is every effect, SS and contribution the code gives.
+
+    effect = mean(y | +1) − mean(y | −1) over the 12 factorial runs; SS = 12·effect²/4; total =
+    corrected SS of all 13 runs; error = the dummies J, K, L: MS_E = (SS_J + SS_K + SS_L)/3 on 3 df
+    (the single centre run adds no pure-error df); t = effect / √(4·MS_E/12); two-sided p with
+    3 df from the closed form F(t) = 1/2 + (1/π)·(t/(√3(1 + t²/3)) + arctan(t/√3)).
+    """
+    t = pd.read_csv(DATA / "paper_table3_pb_analysed.csv")
+    fac = t[(t[FACTORS] != 0).any(axis=1)]
+    y = fac["angle_deg"].to_numpy()
+    effect = {s: y[fac[s] > 0].mean() - y[fac[s] < 0].mean() for s in FACTORS + ["J", "K", "L"]}
+    ss = {s: 12 * e**2 / 4 for s, e in effect.items()}
+    total = float(((t["angle_deg"] - t["angle_deg"].mean()) ** 2).sum())
+    ms_e = (ss["J"] + ss["K"] + ss["L"]) / 3
+    se = np.sqrt(4 * ms_e / 12)
+
+    def p3(tv: float) -> float:
+        a = abs(tv)
+        return 2 * (1 - (0.5 + (a / (np.sqrt(3) * (1 + a * a / 3)) + np.arctan(a / np.sqrt(3))) / np.pi))
+
+    assert total == pytest.approx(710.59, abs=0.005)
+    assert effect["C"] == pytest.approx(-1.655, abs=0.001)
+    assert p3(effect["F"] / se) == pytest.approx(0.0600, abs=0.0005)
+    assert p3(3.182) == pytest.approx(0.05, abs=1e-4)  # the closed form at the t table's 3.182
+    r = screening.screen(read_table(DATA / "paper_table3_pb_analysed.csv"), "angle_deg")
+    assert r["total_sum_sq"] == pytest.approx(total, rel=1e-12)
+    assert r["error"]["df"] == 3 and r["error"]["mean_sq"] == pytest.approx(ms_e, rel=1e-12)
+    for s in FACTORS:
+        e = r["effects"][s]
+        assert e["effect"] == pytest.approx(effect[s], abs=1e-12), s
+        assert e["sum_sq"] == pytest.approx(ss[s], rel=1e-12), s
+        assert e["contribution_pct"] == pytest.approx(100 * ss[s] / total, rel=1e-12), s
+        assert e["t"] == pytest.approx(effect[s] / se, rel=1e-12), s
+        assert e["p_value"] == pytest.approx(p3(effect[s] / se), abs=1e-12), s
+    order = sorted(FACTORS, key=lambda s: -abs(effect[s]))
+    assert [r["effects"][s]["rank"] for s in order] == list(range(1, 9))
+
+
 def test_table3_as_printed_differs_from_table4_by_one_response():
     """As printed, Table 3 does not give Table 4: every effect is off by exactly ±10/6,
     with the sign of run 2's coded level, i.e. the paper's analysis used 46.34° for run 2."""
@@ -59,8 +106,12 @@ def test_table3_as_printed_differs_from_table4_by_one_response():
             effect = -1.655  # see above
         shift = effect - r["effects"][s]["effect"]
         assert shift == pytest.approx(run2[s] * 10 / 6, abs=0.006), s
-    # As printed, E's effect is 9.12, not 10.79.
-    assert r["effects"]["E"]["effect"] == pytest.approx(9.1217, abs=1e-4)
+    # As printed, E's effect is 9.12, not 10.79. By hand: mean of the six E = +1 runs minus the
+    # six E = −1 runs of the printed table (first read off the code; recomputed, right).
+    printed = pd.read_csv(DATA / "paper_table3_pb.csv")
+    e_by_hand = printed.loc[printed["E"] > 0, "angle_deg"].mean() - printed.loc[printed["E"] < 0, "angle_deg"].mean()
+    assert e_by_hand == pytest.approx(9.1217, abs=1e-4)
+    assert r["effects"]["E"]["effect"] == pytest.approx(e_by_hand, abs=1e-12)
 
 
 def test_hand_computed_2x2():
@@ -78,32 +129,38 @@ def test_hand_computed_2x2():
     assert a["contribution_pct"] == pytest.approx(100 * 36 / 56)
     assert r["error"] == pytest.approx({"sum_sq": 4, "df": 1, "mean_sq": 4})
     assert a["t"] == pytest.approx(3.0)
-    assert a["p_value"] == pytest.approx(2 * stats.t.sf(3, 1)) and a["p_value"] == pytest.approx(0.2048, abs=1e-4)
+    # 1 df (Cauchy): P(|T| > 3) = 1 − 2·arctan(3)/π = 0.20483
+    assert a["p_value"] == pytest.approx(1 - 2 * np.arctan(3) / np.pi, rel=1e-12)
+    assert a["p_value"] == pytest.approx(0.2048, abs=1e-4)
     assert (a["rank"], b["rank"]) == (1, 2)
 
 
 def test_hand_computed_curvature():
     # 2^2 (y 10, 14, 12, 20; factorial mean 14) + 2 centres at 17 and 19 (mean 18):
     # SS_curv = 4·2·(18-14)²/6 = 21.333; error = dummy AB SS 4 (1 df) + pure error 2 (1 df) -> MS 3;
-    # F = 7.111 on (1, 2) df.
+    # F = 7.111 on (1, 2) df; F(1, 2) = T²_2 and P(|T_2| > t) = 1 − t/√(2 + t²): t = 8/3 -> p = 0.11655.
     t = pd.DataFrame({"A": [-1, 1, -1, 1, 0, 0], "B": [-1, -1, 1, 1, 0, 0], "Z": [1, -1, -1, 1, 0, 0],
                       "y": [10, 14, 12, 20, 17, 19]})
     c = screening.screen(t, "y", ["A", "B"], ["Z"])["curvature"]
     assert c["difference"] == pytest.approx(4) and c["centre_mean"] == pytest.approx(18)
     assert c["sum_sq"] == pytest.approx(64 / 3)
     assert c["F"] == pytest.approx(64 / 9)
-    assert c["p_value"] == pytest.approx(stats.f.sf(64 / 9, 1, 2))
+    assert c["p_value"] == pytest.approx(1 - (8 / 3) / np.sqrt(2 + 64 / 9), rel=1e-10)
+    assert c["p_value"] == pytest.approx(0.11655, abs=1e-5)
 
 
 def test_lenth_hand_computed():
     # |e| = 10, 8, 1, 1, .5, 2, .5: median 1 -> s0 = 1.5; keep |e| < 3.75: 1, 1, .5, 2, .5 -> median 1;
-    # PSE = 1.5, d = 7/3, ME = t(0.975; 7/3)·1.5.
+    # PSE = 1.5, d = 7/3, ME = t(0.975; 7/3)·1.5; SME = t(γ; 7/3)·1.5, γ = (1 + 0.95^(1/7))/2
+    # (Lenth 1989). The quantiles of the non-integer 7/3 df from tests/hand_stats.py: t(0.975; 7/3) = 3.764
     r = screening.lenth(np.array([10, -8, 1, -1, 0.5, 2, -0.5]), alpha=0.05)
     assert r["pse"] == pytest.approx(1.5)
     assert r["df"] == pytest.approx(7 / 3)
-    assert r["me"] == pytest.approx(stats.t.ppf(0.975, 7 / 3) * 1.5)
+    q = t_upper_quantile(0.025, 7 / 3)
+    assert 3.182 < q < 4.303  # between the t table's 3 and 2 df values
+    assert r["me"] == pytest.approx(q * 1.5, rel=1e-7)
     gamma = (1 + 0.95 ** (1 / 7)) / 2
-    assert r["sme"] == pytest.approx(stats.t.ppf(gamma, 7 / 3) * 1.5)
+    assert r["sme"] == pytest.approx(t_upper_quantile(1 - gamma, 7 / 3) * 1.5, rel=1e-7)
 
 
 # ---------------------------------------------------------------- planted effects
@@ -194,8 +251,9 @@ def test_non_orthogonal_columns_raise():
 
 
 def test_effects_table_is_tidy_and_ranked():
+    # The order is Table 4's ranks (sourced): E 1, G 2, F 3, H 4, D 5, C 6, B 7, A 8.
     r = screening.screen(read_table(DATA / "paper_table3_pb_analysed.csv"), "angle_deg")
     t = screening.effects_table(r)
-    assert list(t["symbol"]) == ["E", "G", "F", "H", "D", "C", "B", "A"]
+    assert list(t["symbol"]) == sorted(TABLE4, key=lambda s: TABLE4[s][3]) == ["E", "G", "F", "H", "D", "C", "B", "A"]
     assert list(t["rank"]) == list(range(1, 9))
     assert t["contribution_pct"].dtype == float
