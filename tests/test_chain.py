@@ -25,6 +25,7 @@ from analysis.__main__ import main
 from analysis.paths import PB_CSV, RUN_ALL
 from analysis.tables import read_factors
 from tests.fake_repose import planted_angle
+from tests.mdtables import by, table_after
 
 FAKE = Path(__file__).with_name("fake_repose.py")
 TARGET = 28.14
@@ -122,13 +123,98 @@ def test_report_has_every_table_figure_and_decision(study):
     text = (res / "report.md").read_text()
     for fragment in ("FAKE per-run command", "analogue of Table 3", "analogue of Table 4", "analogue of Table 5",
                      "analogue of Table 6", "analogue of Table 7", "analogue of Table 8", "Equation, actual units",
-                     "| E | mu_s_qq |", "0.26", "0.468", "0.545", "0.141", "Run costs", "Total: 37 runs",
-                     "The screening kept D, E, G, the paper E, F, G", "t-test"):
+                     "Run costs", "The screening kept D, E, G, the paper E, F, G", "t-test"):
         assert fragment in text, fragment
-    for stage, decision in (("pb", "significant"), ("steepest", "best step"), ("bbd", "optimum")):
-        assert f"| {stage} | {decision} |" in text
+    decisions = by(table_after(text, "## Decisions"), "stage", "decision")
+    assert {("pb", "significant"), ("steepest", "best step"), ("bbd", "optimum")} <= set(decisions)
+    assert decisions["pb", "significant"]["value"] == "D, E, G" and decisions["steepest", "best step"]["value"] == "3"
     figures = sorted(p.relative_to(res).as_posix() for p in res.glob("*/figures/*.png"))
     assert len(figures) >= 8 and all(f"]({f})" in text for f in figures)
+
+
+def sig4(cell: str, value: float) -> bool:
+    """A cell printed to 4 significant digits (as the report does) holds ``value``."""
+    x = float(cell.replace(",", ""))
+    return value == 0 and x == 0 or abs(x - value) <= 0.5 * 10 ** (np.floor(np.log10(abs(value))) - 3) + 1e-12
+
+
+# Source: the paper -- calibrated E, F, G (0.26, 0.38, 0.08) and the middle levels of the others
+# (Results), the measured coefficients (inclined plane, rolling and drop tests; DESIGN.md's
+# table), Table 4's effects and contributions.
+PAPER_POINT = {"A": 0.25, "B": 0.36, "C": 0.38, "D": 0.5, "E": 0.26, "F": 0.38, "G": 0.08, "H": 0.11}
+MEASURED = {"A": "–", "B": "–", "C": "0.347", "D": "0.455", "E": "0.468", "F": "0.545", "G": "0.141", "H": "0.124"}
+TABLE4 = {"A": (-0.14, 0.01), "B": (0.48, 0.10), "C": (-1.62, 1.16), "D": (-1.80, 1.38), "E": (10.79, 49.14),
+          "F": (3.62, 5.53), "G": (9.21, 35.82), "H": (2.19, 2.03)}
+
+
+def test_report_calibrated_parameters_table_cells(study):
+    """The calibrated-parameters table, cell by cell: this study's point (the BBD decision, the
+    others at the factors table's middle), the paper's point and the measured values."""
+    res = study["results"]
+    rows = by(table_after((res / "report.md").read_text(), "Calibrated parameters beside the paper's"), "factor")
+    factors = read_factors()
+    assert list(rows) == list(factors.index) == list("ABCDEFGH")
+    opt = json.loads((res / "bbd" / "decisions.json").read_text())["optimum"]["value"]
+    assert sorted(opt) == ["D", "E", "G"]
+    for sym, r in rows.items():
+        assert r["parameter"] == factors.at[sym, "name"]
+        if sym in opt:
+            assert r["how"] == "calibrated" and sig4(r["this study"], opt[sym]), sym
+        else:
+            assert r["how"] == "middle level" and sig4(r["this study"], factors.at[sym, "centre"]), sym
+        assert sig4(r["paper"], PAPER_POINT[sym]), sym
+        assert r["paper how"] == ("calibrated" if sym in "EFG" else "middle level"), sym
+        assert r["measured"] == MEASURED[sym], sym
+
+
+def test_report_screening_tables_cells_by_hand(study):
+    """Table 3's and Table 4's analogues against pb/responses.csv by hand: effect = mean(+) − mean(−)
+    over the 12 factorial runs, SS = 12·effect²/4, contribution = SS / corrected total of all 13
+    runs; the paper columns are Table 4's."""
+    res = study["results"]
+    text = (res / "report.md").read_text()
+    resp = pd.read_csv(res / "pb" / "responses.csv")
+    design = by(table_after(text, "analogue of Table 3"), "run_id")
+    assert list(design) == resp["run_id"].tolist()
+    for _, run in resp.iterrows():
+        cells = design[run["run_id"]]
+        assert all(int(cells[s]) == run[s] for s in "ABCDEFGHJKL"), run["run_id"]
+        assert sig4(cells["angle Eq.1 [°]"], run["angle_height_deg"]) and cells["status"] == "ok"
+    y, fac = resp["angle_height_deg"], resp[(resp[list("ABCDEFGH")] != 0).any(axis=1)]
+    assert len(fac) == 12
+    total = float(((y - y.mean()) ** 2).sum())
+    effects = by(table_after(text, "analogue of Table 4"), "factor")
+    assert list(effects)[:3] == ["E", "G", "D"]  # ranked: the planted 5, 4 and -2.5 deg (coded) come first
+    for sym, r in effects.items():
+        e = fac.loc[fac[sym] > 0, "angle_height_deg"].mean() - fac.loc[fac[sym] < 0, "angle_height_deg"].mean()
+        ss = 12 * e**2 / 4
+        assert sig4(r["effect [°]"], e) and sig4(r["sum of squares"], ss), sym
+        assert sig4(r["contribution [%]"], 100 * ss / total), sym
+        assert float(r["paper effect [°]"]) == TABLE4[sym][0] and float(r["paper contribution [%]"]) == TABLE4[sym][1]
+        assert int(r["rank"]) == list(effects).index(sym) + 1
+    # The planted angle 30 + 5 x_E + 4 x_G − 2.5 x_D + x_E x_G has effects 2·(5, 4, −2.5) deg. In a
+    # 12-run PB design the E x G interaction (effect 2) is partially aliased, ±1/3, with every other
+    # column (±0.67 deg on D), and the noise (sd 0.2 deg) gives an effect an sd of 0.2·2/√12 = 0.115:
+    # allow 0.67 + 0.5 (over 4 sd).
+    for sym, planted in (("E", 10.0), ("G", 8.0), ("D", -5.0)):
+        assert abs(float(effects[sym]["effect [°]"]) - planted) < 2 / 3 + 0.5, sym
+
+
+def test_report_steepest_verify_and_costs_tables_cells(study):
+    res = study["results"]
+    text = (res / "report.md").read_text()
+    for marker, stage in (("analogue of Table 5", "steepest"), ("Verification runs at that point", "verify")):
+        rows = table_after(text, marker)
+        resp = pd.read_csv(res / stage / "responses.csv")
+        assert [r["run_id"] for r in rows] == resp["run_id"].tolist()
+        for r, y in zip(rows, resp["angle_height_deg"]):
+            assert sig4(r["angle Eq.1 [°]"], y)
+            assert sig4(r["relative error [%]"], 100 * abs(y - TARGET) / TARGET)  # the paper's relative error
+    costs = by(table_after(text, "## Run costs"), "stage")
+    for stage, n in (("pb", 13), ("steepest", 6), ("bbd", 15), ("verify", 3)):
+        assert (costs[stage]["profile"], int(costs[stage]["runs"]), int(costs[stage]["ok"]),
+                int(costs[stage]["failed"])) == ("tiny", n, n, 0), stage
+    assert f"Total: {13 + 6 + 15 + 3} runs" in text
 
 
 def test_overrides_replace_the_decisions(study, tmp_path, capsys, monkeypatch):
@@ -171,7 +257,8 @@ def test_failed_runs_stop_the_chain_and_the_report_says_so(tmp_path):
     assert "pb_04" in p.stderr and "blow_up_nonfinite_energy" in p.stderr
     assert len(lines(events)) == 13                          # the others ran; nothing after pb
     text = (tmp_path / "results" / "report.md").read_text()
-    assert "| pb | tiny | 13 | 12 | 1 |" in text
+    pb = by(table_after(text, "## Run costs"), "stage")["pb"]
+    assert (pb["profile"], pb["runs"], pb["ok"], pb["failed"]) == ("tiny", "13", "12", "1")
     resp = pd.read_csv(tmp_path / "results" / "pb" / "responses.csv")
     assert resp.set_index("run_id").at["pb_04", "status"] == "failed"
 
