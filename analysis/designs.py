@@ -42,6 +42,26 @@ from analysis.tables import parse_assignments, parse_floats, parse_list, read_fa
 
 DUMMIES_DEFAULT: tuple[str, ...] = ("J", "K", "L")
 
+# The paper's Table 3 (columns A-H, J, K, L; run 5 is its centre point): the default
+# screening design, so that the interaction aliasing -- signs included -- is the paper's.
+PAPER_PB_COLUMNS: tuple[str, ...] = ("A", "B", "C", "D", "E", "F", "G", "H", "J", "K", "L")
+PAPER_PB_ROWS: tuple[tuple[int, ...], ...] = (
+    (1, -1, -1, -1, 1, -1, 1, 1, -1, 1, 1),
+    (-1, 1, 1, -1, 1, 1, 1, -1, -1, -1, 1),
+    (1, 1, -1, -1, -1, 1, -1, 1, 1, -1, 1),
+    (1, -1, 1, 1, 1, -1, -1, -1, 1, -1, 1),
+    (0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0),
+    (1, 1, 1, -1, -1, -1, 1, -1, 1, 1, -1),
+    (1, 1, -1, 1, 1, 1, -1, -1, -1, 1, -1),
+    (-1, 1, 1, 1, -1, -1, -1, 1, -1, 1, 1),
+    (-1, -1, 1, -1, 1, 1, -1, 1, 1, 1, -1),
+    (-1, 1, -1, 1, 1, -1, 1, 1, 1, -1, -1),
+    (1, -1, 1, 1, -1, 1, 1, 1, -1, -1, -1),
+    (-1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1),
+    (-1, -1, -1, 1, -1, 1, 1, -1, 1, 1, 1),
+)
+PB_MATRICES: tuple[str, ...] = ("paper", "generated")
+
 
 def derive_seeds(base_seed: int, kind: str, n: int) -> np.ndarray:
     """Distinct seeds for ``n`` runs of a design ``kind``, reproducible from ``base_seed``.
@@ -110,8 +130,9 @@ def plackett_burman(
     dummies: Sequence[str] = DUMMIES_DEFAULT,
     n_centre: int = 1,
     base_seed: int = 0,
+    matrix: str = "paper",
 ) -> pd.DataFrame:
-    """Plackett–Burman screening design (pyDOE3) plus centre points.
+    """Plackett–Burman screening design plus centre points.
 
     Parameters
     ----------
@@ -125,6 +146,11 @@ def plackett_burman(
         Centre points appended after the factorial runs (all coded 0).
     base_seed
         Base of the run seeds.
+    matrix
+        ``"paper"`` (default): the paper's Table 3, rows and signs as printed, its centre
+        point as run 5 (needs the factors A–H and dummies J, K, L; ``n_centre`` other than
+        1 drops run 5 or appends further centre points); ``"generated"``: pyDOE3's
+        matrix for any number of columns, centre points appended.
 
     Returns
     -------
@@ -139,9 +165,19 @@ def plackett_burman(
     if n_centre < 0:
         raise InputError("--centre: the number of centre points cannot be negative")
     columns = symbols + list(dummies)
-    matrix = pyDOE3.pbdesign(len(columns)).astype(float)
-    matrix = np.vstack([matrix, np.zeros((n_centre, len(columns)))])
-    coded = pd.DataFrame(matrix, columns=columns)
+    if matrix == "paper":
+        if tuple(columns) != PAPER_PB_COLUMNS:
+            raise InputError(f"--matrix paper: Table 3 has the columns {','.join(PAPER_PB_COLUMNS)}; "
+                             f"got {','.join(columns)} (use --matrix generated for other factors)")
+        rows = np.array(PAPER_PB_ROWS, dtype=float)
+        if n_centre == 0:
+            rows = rows[np.any(rows != 0, axis=1)]
+        coded_rows = np.vstack([rows, np.zeros((max(n_centre - 1, 0), len(columns)))])
+    elif matrix == "generated":
+        coded_rows = np.vstack([pyDOE3.pbdesign(len(columns)).astype(float), np.zeros((n_centre, len(columns)))])
+    else:
+        raise InputError(f"--matrix: {matrix!r} is unknown; allowed: {', '.join(PB_MATRICES)}")
+    coded = pd.DataFrame(coded_rows, columns=columns)
     return _assemble("pb", factors, coded, {}, {}, base_seed)
 
 
@@ -332,6 +368,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--factors", help="real factors, comma-separated (default: all in the factors table)")
     p.add_argument("--dummies", default=",".join(DUMMIES_DEFAULT), help="dummy columns (default %(default)s)")
     p.add_argument("--centre", type=int, default=1, help="centre points (default %(default)s)")
+    p.add_argument("--matrix", choices=PB_MATRICES, default="paper",
+                   help="paper: Table 3's rows and signs; generated: pyDOE3's (default %(default)s)")
     common(p)
 
     p = sub.add_parser("steepest", help="steepest-ascent path",
@@ -370,7 +408,7 @@ def main(args: argparse.Namespace) -> int:
     if args.kind == "pb":
         symbols = parse_list(args.factors, "--factors") if args.factors else None
         table = plackett_burman(factors, symbols, parse_list(args.dummies, "--dummies"),
-                                args.centre, args.base_seed)
+                                args.centre, args.base_seed, args.matrix)
     elif args.kind == "steepest":
         symbols = parse_list(args.factors, "--factors")
         table = steepest_ascent(

@@ -33,8 +33,11 @@ goes to stderr.
 
 ``DIR/responses.csv`` (written atomically, after every finished run): the design's
 columns, then ``status`` (ok, failed, or pending while the driver runs), ``failure``
-(the driver's reason, empty when ok), ``stop_reason``, ``angle_height_deg``,
-``angle_profile_deg`` [deg], ``heap_height_mm`` [mm], ``grains_generated``,
+(the driver's reason, empty when ok), ``stop_reason``, the three angle readings
+[deg] ``angle_height_deg`` (Eq. 1 at the apex, the study's response),
+``angle_profile_deg`` (flank line fit) and ``angle_top5_deg`` (Eq. 1 at the median of
+the five highest grain tops) -- definitions in ``yade_scripts/heapmeasure.py``
+``READINGS`` --, ``heap_height_mm`` (apex) and ``heap_height_top5_mm`` [mm], ``grains_generated``,
 ``grains_on_chassis``, ``grains_removed``, ``simulated_time_s`` [s], ``steps``,
 ``time_step_s`` [s], ``wall_time_s`` [s, the run's own], ``peak_memory_mb`` [MB],
 ``profile``, ``yade_version`` (from ``result.json``) and ``log`` (the run's log,
@@ -89,7 +92,8 @@ INPUT_JSON = "input.json"
 DRIVER_LOG = "driver.log"
 CHECKPOINT = "checkpoint.yade.gz"
 STRUCTURAL = ("run_id", "replicate", "seed", "step")
-RESULT_COLUMNS = ("stop_reason", "angle_height_deg", "angle_profile_deg", "heap_height_mm",
+RESULT_COLUMNS = ("stop_reason", "angle_height_deg", "angle_profile_deg", "angle_top5_deg", "heap_height_mm",
+                  "heap_height_top5_mm",
                   "grains_generated", "grains_on_chassis", "grains_removed", "simulated_time_s", "steps",
                   "time_step_s", "wall_time_s", "peak_memory_mb", "profile", "yade_version")
 # A run_id names a folder: no separators, not hidden, not the superseded folder.

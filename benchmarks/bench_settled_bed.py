@@ -13,8 +13,8 @@ YADE (run as ``/usr/bin/python3 THIS --worker yade``, module form: no network po
 builds the bed with the study's own model: ``quinoa.Model(p)`` with
 ``p = params.resolve(profile "paper", young_quinoa 20e6, young_pla 120e6, Table-2
 middle factors)``, so the collider, contact functors, clump mass fix and the
-``PyRunner`` that corrects quinoa-PLA rolling caps every ``rolling_fix_period`` steps
-are those of a repose run.  Walls: ``quinoa.disc_facet`` (floor) and
+``PyRunner`` that gives new quinoa-PLA contacts their rolling cap (every
+``rolling_fix_period`` steps, right after the interaction loop) are those of a repose run.  Walls: ``quinoa.disc_facet`` (floor) and
 ``quinoa.cone_facets`` with equal radii (the cylinder, 48 segments, bands of about
 2 mm).  Grains are placed with random orientations on a loose square lattice (spacing
 just over the grain's bounding diameter), fall and settle with Newton damping 0.4
@@ -266,9 +266,8 @@ def yade_worker(case: Case, cache: Path | None, timing: bool, out: Path) -> int:
     facets = [Q.disc_facet(geo["R"], 0.0, model.pla)]
     facets += Q.cone_facets(geo["R"], 0.0, geo["R"], geo["wall_height"], 48, model.pla, rings=geo["rings"])
     __main__._bench_fix_pla = lambda: model.fix_pla_contacts(facets)
-    O.engines = model.engines([PyRunner(iterPeriod=p["rolling_fix_period"], command="_bench_fix_pla()",
-                                        label="fix_pla")])
-    newton = O.engines[3]
+    O.engines = model.engines(fix_command="_bench_fix_pla()")
+    newton = [e for e in O.engines if e.label == "newton"][0]
     O.dt = case.dt
     scale = case.grains * model.grain_mass * Q.GRAVITY * p["grain_length"]
 

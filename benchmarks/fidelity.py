@@ -8,10 +8,14 @@ Each study changes one setting of the `fast` profile back towards the paper's an
 runs the same parameter points with the same seeds (paired: a difference between
 groups is not seed noise of one of them):
 
+* ``profile`` (issue 18, the rolling model of EDEM's standard rolling friction): the
+  `fast` profile against the `paper` profile, paired by seed, at the design's low and
+  high points on the reduced heap, 25 seeds (``--seeds`` to change): the comparison
+  that sets ``params.DEFAULT_PROFILE``.  Write it to its own folder
+  (``--study profile --out results/profile_check``): the other studies' committed runs
+  belong to the rolling model before issue 18.
 * ``modulus``: Young's modulus 390 (the paper's) / 100 / 20 / 5 / 2 MPa for quinoa, PLA
-  at 6.03 times it as in Table 1, and 2 MPa with the rolling springs of 390 MPa grains
-  (``E2MPa_kr390``: the elastic roll before the rolling cap grows as the grains soften),
-  at the paper's 0.20 T_R, on a *reduced heap* (``params.REDUCED_HEAP``: 20 mm chassis
+  at 6.03 times it as in Table 1, at the paper's 0.20 T_R, on a *reduced heap* (``params.REDUCED_HEAP``: 20 mm chassis
   10 mm under the outlet, 600 grains; the heap holds ~200 grains instead of ~3,000) --
   full-size heaps at 390 MPa cost hours each.
 * ``timestep``: 0.20 (the paper's) against 0.35 and 0.50 of the Rayleigh time step, at
@@ -75,9 +79,10 @@ def modulus(e_quinoa: float) -> dict[str, float]:
 
 
 STUDIES: dict[str, Study] = {
+    "profile": Study("`fast` against `paper` (reduced heap), paired by seed",
+                     {"fast": {}, "paper": modulus(390e6)}, "paper", ("low", "high"), 25, base=REDUCED),
     "modulus": Study("Young's modulus (reduced heap, 0.20 T_R)",
-                     {**{f"E{int(e / 1e6)}MPa": modulus(e) for e in (2e6, 5e6, 20e6, 100e6, 390e6)},
-                      "E2MPa_kr390": modulus(2e6) | {"rolling_young_quinoa": 390e6, "rolling_young_pla": 2350e6}},
+                     {f"E{int(e / 1e6)}MPa": modulus(e) for e in (2e6, 5e6, 20e6, 100e6, 390e6)},
                      "E390MPa", ("low", "high"), 4,
                      base=REDUCED | {"timestep_fraction": 0.20}),
     "timestep": Study("time step (reduced heap, fast modulus)",
@@ -97,21 +102,27 @@ STUDIES: dict[str, Study] = {
 
 
 def point_table(points: tuple[str, ...], seeds: int) -> pd.DataFrame:
-    """Design rows: each point ``seeds`` times, the same seeds at every point and group."""
+    """Design rows: each point ``seeds`` times, the same seeds at every point and group.
+
+    Ordered by seed, the points interleaved (low_s1, high_s1, low_s2, ...), so that a
+    study stopped part-way has pairs at every point.
+    """
     factors = read_factors(FACTORS_CSV)
     parts = []
     for name in points:
         point = dict(zip("EFG", POINTS[name]))
         t = designs.verification(factors, point, n_repeats=seeds, base_seed=20241212)
         t["run_id"] = [f"{name}_s{i + 1}" for i in range(seeds)]
+        t["_order"] = range(seeds)
         parts.append(t)
-    return pd.concat(parts, ignore_index=True)
+    out = pd.concat(parts, ignore_index=True)
+    return out.sort_values("_order", kind="stable").drop(columns="_order").reset_index(drop=True)
 
 
-def run_study(name: str, out: Path, workers: int | None) -> None:
+def run_study(name: str, out: Path, workers: int | None, seeds: int | None = None) -> None:
     """Run (or resume) every group of one study in ``out/<study>/<group>/``."""
     study = STUDIES[name]
-    table = point_table(study.points, study.seeds)
+    table = point_table(study.points, seeds or study.seeds)
     for group, settings in study.groups.items():
         folder = out / name / group
         folder.mkdir(parents=True, exist_ok=True)
@@ -215,12 +226,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--study", action="append", choices=sorted(STUDIES),
                     help="studies to run (repeatable; default all, in the order above)")
     ap.add_argument("--workers", type=int, help="runs at a time (default: one per core)")
+    ap.add_argument("--seeds", type=int, help="seeds per point (default: the study's)")
     ap.add_argument("--out", type=Path, default=RESULTS / "fidelity", help="folder (default %(default)s)")
     ap.add_argument("--report-only", action="store_true", help="tabulate the finished runs, run nothing")
     args = ap.parse_args(argv)
     if not args.report_only:
         for name in args.study or list(STUDIES):
-            run_study(name, args.out, args.workers)
+            run_study(name, args.out, args.workers, args.seeds)
     all_runs = collect(args.out)
     if all_runs.empty:
         print(f"no finished runs under {args.out}", file=sys.stderr)

@@ -59,7 +59,7 @@ def test_pydoe3_plackett_burman_is_balanced_and_orthogonal(n_columns):
 
 
 def test_pb_table(factors):
-    t = designs.plackett_burman(factors, n_centre=1, base_seed=7)
+    t = designs.plackett_burman(factors, n_centre=1, base_seed=7, matrix="generated")
     _layout_ok(t, SYMBOLS + list("JKL"))
     assert len(t) == 13
     cols = SYMBOLS + list("JKL")

@@ -52,71 +52,95 @@ def test_grain_on_tilted_pla_holds_below_and_slides_above_atan_mu(mu: float) -> 
 
 @pytest.mark.parametrize("mu_r,v0", [(0.05, 0.1), (0.124, 0.1), (0.19, 0.15)])
 def test_rolling_sphere_stops_at_theoretical_distance(mu_r: float, v0: float) -> None:
+    # Energy (7/10) m v0^2 spent by the moment mu_r R_arm m g over the rotation s / r.
     res = check("roll", "--mu-r", str(mu_r), "--v0", str(v0))
-    assert res["distance_m"] == pytest.approx(7 * v0 ** 2 / (10 * mu_r * 9.81), rel=0.05)
+    theory = 7 * v0 ** 2 * 0.55e-3 / (10 * mu_r * 9.81 * res["arm_m"])
+    assert res["distance_m"] == pytest.approx(theory, rel=0.05)
     assert abs(res["final_speed"]) < 1e-3 * v0
+
+
+def test_rolling_arm_is_the_mean_distance_from_the_centre_of_mass_to_the_surface() -> None:
+    # Hand computation for the paper's grain: members of radius r = 0.55 mm on a ring of
+    # radius ~0.35 mm (a = 0.9 - 0.55, b = (0.85 - 0.55) / sin 60).  A point of the outer
+    # surface lies between the face (sqrt(0.35^2 + 0.55^2) = 0.65 mm) and the rim
+    # (0.35 + 0.55 = 0.90 mm) from the centre: the area-weighted mean lies inside.
+    res = check("pairs")
+    assert 0.65e-3 < res["arm"] < 0.90e-3
+    assert res["arm"] == pytest.approx(0.788e-3, rel=0.01)  # the value the study runs with
+
+
+@pytest.mark.parametrize("profile", ["fast", "paper"])
+@pytest.mark.parametrize("body,omega", [("sphere", 20.0), ("clump", 5.0)])
+def test_spin_decays_at_the_constant_torque_rate(profile: str, body: str, omega: float) -> None:
+    # Sliding friction 0: the only torque about the horizontal axis is the rolling moment,
+    # constant mu_r R_arm F_n once the spring has yielded: d(omega)/dt = mu_r R_arm F_n / I.
+    # The clump stands on one member and turns by ~omega^2 / (2 a) = 5 mrad, so the lever of
+    # its weight stays below 1 % of the rolling moment; 5 % is the issue's bound.
+    res = check("spin", "--body", body, "--omega", str(omega), profile=profile)
+    assert res["points"] >= 20, res
+    assert res["deceleration"] == pytest.approx(res["theory_deceleration"], rel=0.05), res
+    assert res["normal_force_n"] == pytest.approx(res["weight_n"], rel=0.01)  # pressed by its weight
+    # The yield rotation the model states (mu_r R_arm F_n / k_r) is passed within the first
+    # step or two: the measured turn before the cap is at most that plus two steps' turn.
+    assert res["theory_yield_rotation_rad"] < 2e-3
+    assert res["yield_rotation_rad"] <= res["theory_yield_rotation_rad"] + 2 * omega * res["dt"] + 1e-9, res
+
+
+@pytest.mark.parametrize("profile", ["fast", "paper"])
+@pytest.mark.parametrize("body", ["sphere", "clump"])
+def test_oblique_impact_on_pla_takes_the_constant_torque_spin(profile: str, body: str) -> None:
+    # 1 m/s at 45 deg, 1000 rad/s, sliding friction 0: the spin lost must be
+    # mu_r R_arm J_n / I (constant torque from the first instant), J_n the measured impulse.
+    # Tolerance 3 %: the spring needs mu_r R_arm F_n / k_r of turn to reach the cap at each
+    # force, ~1 % of the turn during the contact at s = 0.3 (measured: sphere 0.0 %, clump
+    # +1.4 % fast, +0.3 % paper, after the clump's geometric lever, measured with mu_r = 0,
+    # is subtracted).
+    res = check("impact", "--body", body, "--omega", "1000", profile=profile)
+    assert res["predicted_spin_loss"] < 1000.0  # the prediction is not the trivial "spin stops"
+    assert res["ratio"] == pytest.approx(1.0, abs=0.03), res
+    assert res["contact_steps"] >= 10
+
+
+@pytest.mark.parametrize("profile", ["fast", "paper"])
+def test_sphere_on_a_slope_holds_below_its_rolling_angle_and_rolls_above(profile: str) -> None:
+    # tan(b_c) = mu_r R_arm / r.  At 0.9 b_c the cap holds the sphere: over 0.3 s it moves only
+    # while its contact takes the tilted weight elastically (shear and rolling springs; measured
+    # 0.08 um at `fast`), bound 1 um = r / 550, and not at all in the second half (no creep:
+    # bound 1 nm).  At 1.1 b_c it rolls as a body with the net moment
+    # m g r (sin b - tan(b_c) cos b): s = a t^2 / 2, a = (5/7) g (sin b - tan(b_c) cos b).
+    below = check("slope", "--ratio", "0.9", profile=profile)
+    assert abs(below["displacement_m"]) <= 1e-6, below
+    assert abs(below["second_half_m"]) < 1e-9, below
+    above = check("slope", "--ratio", "1.1", profile=profile)
+    assert above["displacement_m"] == pytest.approx(above["theory_m"], rel=0.05), above
+    assert above["displacement_m"] > 1e-4
+
+
+@pytest.mark.parametrize("qq,qp", [(0.05, 0.19), (0.19, 0.05), (0.12, 0.0)])
+def test_pla_rolling_cap_is_in_force_from_the_first_step(qq: float, qp: float) -> None:
+    # A sphere dropped spinning onto PLA: in every step of the contact, the first included, the
+    # moment the grain felt is at most the quinoa-PLA cap mu_r_qp R_arm |F_n| (the Ip2 gives the
+    # quinoa-quinoa cap, 1.5 times, to a new facet contact; the fix after the interaction loop
+    # cuts it back in the same step), and every contact carries the quinoa-PLA cap.
+    res = check("first", "--mu-r-qq", str(qq), "--mu-r-qp", str(qp))
+    assert res["steps"] >= 5
+    assert res["first_ratio"] <= 1.0 + 1e-9 and res["max_ratio"] <= 1.0 + 1e-9, res
+    assert res["caps"] == [pytest.approx(res["cap_qp"])]
+    if qp == 0.0:
+        assert res["spin_change"] == pytest.approx(0.0, abs=1e-6)  # no rolling moment on PLA at all
 
 
 def test_each_pair_gets_its_own_coefficients() -> None:
     res = check("pairs")
-    inp, r = res["input"], res["r_member"]
+    inp, arm = res["input"], res["arm"]
     assert res["qq"] and res["qp"], "the scene must hold both kinds of contact"
     for c in res["qq"]:
         assert c["tan_friction"] == pytest.approx(inp["mu_s_qq"])
-        assert c["max_bend"] == pytest.approx(inp["mu_r_qq"] * r)
+        assert c["max_bend"] == pytest.approx(inp["mu_r_qq"] * arm)
     for c in res["qp"]:
         assert c["tan_friction"] == pytest.approx(inp["mu_s_qp"])
-        assert c["max_bend"] == pytest.approx(inp["mu_r_qp"] * r)
+        assert c["max_bend"] == pytest.approx(inp["mu_r_qp"] * arm)
+    # One rolling stiffness for both pairs.
+    assert {c["kr"] for c in res["qq"] + res["qp"]} == {res["qq"][0]["kr"]}
     # Restitution 0.3 vs 0.6: more damping in quinoa-quinoa contacts.
     assert res["qq"][0]["betan"] > 1.5 * res["qp"][0]["betan"]
-
-
-def yade_json(code: str):
-    """Run ``code`` under YADE's python (argv[1]: yade_scripts/) and return its last line's JSON."""
-    cp = subprocess.run([str(YADE_PYTHON), "-c", code, str(YADE_SCRIPTS)], capture_output=True, text=True, timeout=300)
-    assert cp.returncode == 0, cp.stderr[-2000:]
-    return json.loads(cp.stdout.strip().splitlines()[-1])
-
-
-@pytest.mark.yade
-def test_rolling_springs_from_other_moduli_equal_those_of_the_stiff_grains() -> None:
-    # kr = 2.25 k_n (mu_r R*)^2 with k_n of the rolling moduli: a 2 MPa grain given the
-    # 390 MPa rolling moduli has the 390 MPa grain's springs, and its own are softer
-    # by (E*_2 / E*_390)^(2/3) (Hertz k_n at a fixed load).
-    code = (
-        "import sys, json; sys.path.insert(0, sys.argv[1]); import params as P, quinoa as Q\n"
-        "m = dict(P.TABLE2_MIDDLE)\n"
-        "k = lambda **o: (lambda M: (M.kr_qq, M.kr_qp))(Q.Model(P.resolve(dict(m, **o))))\n"
-        "print(json.dumps([k(), k(young_quinoa=2e6, young_pla=12e6),\n"
-        "                  k(young_quinoa=2e6, young_pla=12e6, rolling_young_quinoa=390e6, rolling_young_pla=2350e6)]))\n")
-    stiff, soft, soft_kr = yade_json(code)
-    assert soft_kr == pytest.approx(stiff, rel=1e-12)
-    assert soft[0] / stiff[0] == pytest.approx((2e6 / 390e6) ** (2.0 / 3.0), rel=1e-9)
-
-
-def test_pla_contact_without_rolling_friction_keeps_no_moment_of_its_first_steps() -> None:
-    # A sphere rolling on PLA from its contact's first step: until the first fix (every
-    # rolling_fix_period steps) the contact has the quinoa-quinoa spring and cap and stores
-    # mu_r_qq 1.5 r |Fn|.  At mu_r_qp = 0 the fix must clear it: YADE applies no cap of 0 and
-    # k_r = 0 freezes the moment, a constant torque (without the reset: -15 % of v0 in 10 ms).
-    code = (
-        "import sys, json; sys.path.insert(0, sys.argv[1]); import params as P, quinoa as Q\n"
-        "from yade import Vector3\n"
-        "from yade.wrapper import PyRunner\n"
-        "m = Q.Model(P.resolve(dict(P.TABLE2_MIDDLE, profile='paper', mu_r_qp=0.0)))\n"
-        "O, r, v0 = Q.O, m.r_member, 0.1\n"
-        "O.dt = m.dt\n"
-        "plate = Q.facet([(-0.05, -0.05, 0.0), (0.15, -0.05, 0.0), (-0.05, 0.15, 0.0)], m.pla)\n"
-        "st = O.bodies[O.bodies.append(Q.utils.sphere((0.0, 0.0, r - 1e-8), r, material=m.quinoa))].state\n"
-        "st.vel, st.angVel = Vector3(v0, 0.0, 0.0), Vector3(0.0, v0 / r, 0.0)\n"
-        "fix = lambda: m.fix_pla_contacts([plate])\n"
-        "O.engines = m.engines([PyRunner(iterPeriod=m.p['rolling_fix_period'], command='fix()')])\n"
-        "arm = lambda: [i.phys.momentBend.norm() / (i.phys.normalForce.norm() * r) for i in O.interactions if i.isReal]\n"
-        "O.run(m.p['rolling_fix_period'] - 1, True)\n"
-        "before = arm()\n"
-        "O.run(int(0.01 / O.dt), True)\n"
-        "print(json.dumps({'before': before, 'after': arm(), 'speed': st.vel[0] / v0, 'mu_r_qq': m.p['mu_r_qq']}))\n")
-    res = yade_json(code)
-    assert res["before"] == pytest.approx([1.5 * res["mu_r_qq"]])  # stored, at the quinoa-quinoa cap
-    assert res["after"] == [0.0]
-    assert res["speed"] == pytest.approx(1.0, abs=1e-3)  # rolls on freely

@@ -329,8 +329,9 @@ class Scene:
         return self.grain
 
     def engines(self, extra: list) -> list:
-        """The study's engines, the collider told to skip bed-bed pairs, then ``extra``."""
-        engines = self.m.engines(extra)
+        """The study's engines (with its quinoa-PLA rolling fix), the collider told to skip
+        bed-bed pairs, then ``extra``."""
+        engines = self.m.engines(extra, fix_command="bench_fix()")
         for e in engines:
             if isinstance(e, InsertionSortCollider):
                 e.avoidSelfInteractionMask = BED_MASK
@@ -416,8 +417,7 @@ class Tilt:
             # without a rolling cap: its centre is above its members' centres).
             O.bodies[self.scene.grain].state.blockedDOFs = "yXZ"
         n_check = max(1, round(CHECK_S / O.dt))
-        O.engines = self.scene.engines([PyRunner(iterPeriod=m.p["rolling_fix_period"], command="bench_fix()"),
-                                        PyRunner(iterPeriod=n_check, command="bench_check()")])
+        O.engines = self.scene.engines([PyRunner(iterPeriod=n_check, command="bench_check()")])
         MAIN["bench_fix"] = self.scene.fix
         MAIN["bench_check"] = self.check
         self.stage = "settle"
@@ -555,8 +555,7 @@ class Drop:
         # Free fall is ballistic: start just above the contact with the speed gained over H - gap.
         v = -math.sqrt(2.0 * Q.GRAVITY * (height - gap))
         self.scene.add_grain(q, (xy[0], xy[1], self.z_contact_planned + gap), (0.0, 0.0, v))
-        O.engines = self.scene.engines([PyRunner(iterPeriod=m.p["rolling_fix_period"], command="bench_fix()"),
-                                        PyRunner(iterPeriod=1, command="bench_watch()")])
+        O.engines = self.scene.engines([PyRunner(iterPeriod=1, command="bench_watch()")])
         MAIN["bench_fix"] = self.scene.fix
         MAIN["bench_watch"] = self.watch
         self.rec: dict = {"v_in": None, "z_contact": None, "t_contact": None, "v_out": None,

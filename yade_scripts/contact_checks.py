@@ -5,12 +5,17 @@ Usage (module form of yade; prints one JSON object)::
     /usr/bin/python3 yade_scripts/contact_checks.py drop   [--body sphere|clump] [--target pla|quinoa] [--e E] [--height H]
     /usr/bin/python3 yade_scripts/contact_checks.py tilt   --angle-deg B [--mu M]
     /usr/bin/python3 yade_scripts/contact_checks.py roll   [--mu-r MR] [--v0 V]
+    /usr/bin/python3 yade_scripts/contact_checks.py spin   [--body sphere|clump] [--mu-r MR] [--omega W]
+    /usr/bin/python3 yade_scripts/contact_checks.py impact [--body sphere|clump] [--mu-r MR] [--v V] [--omega W]
+    /usr/bin/python3 yade_scripts/contact_checks.py slope  --ratio X [--mu-r MR]
+    /usr/bin/python3 yade_scripts/contact_checks.py first  [--mu-r-qq A] [--mu-r-qp B]
     /usr/bin/python3 yade_scripts/contact_checks.py pairs
 
 Every scene is built with ``quinoa.Model`` -- the materials, Ip2/Law2 functors,
 clump mass fix and quinoa-PLA rolling correction of the repose test -- at the
-paper's moduli and time-step fraction, the other factors at Table 2's middle
-levels unless overridden.
+moduli and time-step fraction of ``--profile`` (default ``paper``), the other
+factors at Table 2's middle levels unless overridden.  The rolling checks set the
+sliding friction to 0 where the rolling torque is to be seen alone.
 """
 from __future__ import annotations
 
@@ -29,10 +34,10 @@ from yade.wrapper import PyRunner  # noqa: E402
 O = Q.O
 
 
-def model(**overrides: float) -> Q.Model:
-    """A fresh scene and the study's model at the paper profile, middle levels, ``overrides``."""
+def model(profile: str = "paper", **overrides: float) -> Q.Model:
+    """A fresh scene and the study's model at ``profile``, middle levels, ``overrides``."""
     O.reset()
-    p = P.resolve(dict(P.TABLE2_MIDDLE, profile="paper", **overrides))
+    p = P.resolve(dict(P.TABLE2_MIDDLE, profile=profile, **overrides))
     m = Q.Model(p)
     O.dt = m.dt
     return m
@@ -86,8 +91,7 @@ def drop(body: str, target: str, e: float, height: float, mass_fix: bool = True)
             rec["apex"] = st.pos[2] - floor - lowest
             O.pause()
 
-    O.engines = m.engines([PyRunner(iterPeriod=1, command="watch()"),
-                           PyRunner(iterPeriod=m.p["rolling_fix_period"], command="fix()")])
+    O.engines = m.engines([PyRunner(iterPeriod=1, command="watch()")], fix_command="fix()")
     globals()["watch"] = watch
     globals()["fix"] = lambda: m.fix_pla_contacts(facets)
     O.run(int(1.0 / O.dt), True)
@@ -107,7 +111,7 @@ def tilt(angle_deg: float, mu: float, duration: float = 0.2) -> dict:
     m = model(mu_s_qp=mu)
     facets = [big_plane(m)]
     bid = m.add_grain((0.0, 0.0, m.p["grain_thickness"] / 2.0 + 1e-6), (1.0, 0.0, 0.0, 0.0))
-    O.engines = m.engines([PyRunner(iterPeriod=m.p["rolling_fix_period"], command="fix()")])
+    O.engines = m.engines(fix_command="fix()")
     globals()["fix"] = lambda: m.fix_pla_contacts(facets)
     newton = [e for e in O.engines if e.label == "newton"][0]
     O.run(int(0.05 / O.dt), True)
@@ -122,32 +126,237 @@ def tilt(angle_deg: float, mu: float, duration: float = 0.2) -> dict:
             "free_slide_m": 0.5 * max(g_s, 0.0) * duration ** 2}
 
 
-def roll(mu_r: float, v0: float) -> dict:
+def roll(mu_r: float, v0: float, profile: str = "paper") -> dict:
     """A quinoa sphere launched rolling (omega = v0/r) on PLA; distance to stop vs. theory.
 
-    With a constant resisting moment mu_r r F_n the kinetic energy
-    (7/10) m v0^2 is spent over s = 7 v0^2 / (10 mu_r g).
+    With a constant resisting moment mu_r R_arm F_n (R_arm the model's rolling arm)
+    the kinetic energy (7/10) m v0^2 is spent over a rotation s / r:
+    s = 7 v0^2 r / (10 mu_r g R_arm).
     """
-    m = model(mu_r_qp=mu_r)
+    m = model(profile, mu_r_qp=mu_r)
     facets = [big_plane(m, half=0.2)]
     r = m.r_member
     bid = O.bodies.append(Q.utils.sphere((0, 0, r), r, material=m.quinoa))
-    O.engines = m.engines([PyRunner(iterPeriod=m.p["rolling_fix_period"], command="fix()")])
+    O.engines = m.engines(fix_command="fix()")
     globals()["fix"] = lambda: m.fix_pla_contacts(facets)
     O.run(int(0.02 / O.dt), True)  # settle on the plane
     st = O.bodies[bid].state
     x0 = st.pos[0]
     st.vel = Vector3(v0, 0, 0)
     st.angVel = Vector3(0, v0 / r, 0)
-    theory = 7.0 * v0 ** 2 / (10.0 * mu_r * Q.GRAVITY)
-    t_stop = 1.4 * v0 / (mu_r * Q.GRAVITY)
+    theory = 7.0 * v0 ** 2 * r / (10.0 * mu_r * Q.GRAVITY * m.arm)
+    t_stop = 1.4 * v0 * r / (mu_r * Q.GRAVITY * m.arm)
     chunk = max(1, int(0.01 / O.dt))
     while O.time < 3.0 * t_stop + 0.05:
         O.run(chunk, True)
         if abs(st.vel[0]) < 1e-4 * v0:
             break
     return {"check": "roll", "mu_r": mu_r, "v0": v0, "distance_m": st.pos[0] - x0,
-            "theory_m": theory, "final_speed": st.vel[0]}
+            "theory_m": theory, "final_speed": st.vel[0], "arm_m": m.arm}
+
+
+def _body(m: Q.Model, body: str, z_floor: float, lift: float = 0.0) -> tuple[int, float, float]:
+    """A sphere, or a clump standing on one member (ring axis along x), above ``z_floor``.
+
+    Returns the body id, the distance from its centre to its lowest point [m] and its
+    moment of inertia about the world x axis [kg m^2].
+    """
+    if body == "sphere":
+        r = m.r_member
+        bid = O.bodies.append(Q.utils.sphere((0.0, 0.0, z_floor + r + lift), r, material=m.quinoa))
+        return bid, r, O.bodies[bid].state.inertia[0]
+    s = math.sqrt(0.5)  # -90 deg about y: the member at -x points down, the ring axis along x
+    low = m.p["grain_length"] / 2.0
+    bid = m.add_grain((0.0, 0.0, z_floor + low + lift), (s, 0.0, -s, 0.0))
+    return bid, low, O.bodies[bid].state.inertia[2]  # body z (ring axis) is world x
+
+
+def _set_spin(st, omega: Vector3) -> None:
+    """Give a body the world angular velocity ``omega``; a clump (aspherical) is integrated from
+    its angular momentum, so that is set too (setting angVel alone is overwritten)."""
+    local = st.ori.conjugate() * omega
+    st.angMom = st.ori * Vector3(st.inertia[0] * local[0], st.inertia[1] * local[1], st.inertia[2] * local[2])
+    st.angVel = omega
+
+
+def _each_step(hook, max_steps: int) -> None:
+    """Run up to ``max_steps`` steps calling ``hook()`` after each; it returns True to stop.
+
+    A PyRunner at the end of the engines (one ``O.run`` in all: ``O.run(1)`` per step costs
+    more than the step of these one-body scenes).
+    """
+    def call() -> None:
+        if hook():
+            O.pause()
+
+    globals()["_step_hook"] = call
+    O.engines = O.engines + [PyRunner(iterPeriod=1, initRun=True, command="_step_hook()")]
+    O.run(max_steps, True)
+    O.engines = O.engines[:-1]
+
+
+def _contacts(bid: int) -> list:
+    b = O.bodies[bid]
+    ids = list(b.shape.members.keys()) if b.isClump else [bid]
+    return [i for k in ids for i in O.bodies[k].intrs() if i.isReal]
+
+
+def spin(body: str, mu_r: float, omega0: float, profile: str = "paper") -> dict:
+    """A sphere or clump resting on PLA by its weight, spun about a horizontal axis.
+
+    Sliding friction 0: the only torque about the axis is the rolling moment (and,
+    for the clump, the small lever of its weight as the lowest member turns).  Once
+    the spring has yielded (moment at the cap) the spin falls at the constant rate
+    mu_r R_arm F_n / I; fitted by least squares on omega(t) from the yield to 20 %
+    of the spin left.
+    """
+    m = model(profile, mu_s_qp=0.0, mu_r_qp=mu_r)
+    facets = [big_plane(m)]
+    bid, _, inertia = _body(m, body, 0.0)
+    O.engines = m.engines(fix_command="fix()")
+    globals()["fix"] = lambda: m.fix_pla_contacts(facets)
+    O.run(int(0.02 / O.dt), True)  # settle: F_n = m g
+    st = O.bodies[bid].state
+    _set_spin(st, Vector3(omega0, 0.0, 0.0))
+    t, w, fn, moment, ori0 = [], [], [], [], Q.yade.Quaternion(st.ori)
+    yield_rot = None
+    t0 = O.time
+
+    def record() -> bool:
+        nonlocal yield_rot
+        cs = _contacts(bid)
+        f = sum(i.phys.normalForce.norm() for i in cs)
+        mb = sum(i.phys.momentBend.norm() for i in cs)
+        t.append(O.time - t0), w.append(st.angVel[0]), fn.append(f), moment.append(mb)
+        if yield_rot is None and mb >= 0.999 * m.cap_qp * f:
+            yield_rot = (st.ori * ori0.conjugate()).toAxisAngle()[1]
+        return st.angVel[0] <= 0.0
+
+    _each_step(record, int(1.0 / O.dt))
+    import numpy as np
+
+    t, w, fn = np.array(t), np.array(w), np.array(fn)
+    k0 = int(np.argmax(np.array(moment) >= 0.999 * m.cap_qp * fn))
+    sel = (np.arange(len(w)) >= k0) & (w >= 0.2 * omega0)
+    slope = float(np.polyfit(t[sel], w[sel], 1)[0]) if sel.sum() >= 3 else float("nan")
+    theory = m.cap_qp * float(fn[sel].mean()) / inertia if sel.any() else float("nan")
+    return {"check": "spin", "body": body, "profile": profile, "mu_r": mu_r, "omega0": omega0,
+            "deceleration": -slope, "theory_deceleration": theory, "points": int(sel.sum()),
+            "yield_rotation_rad": yield_rot, "theory_yield_rotation_rad": m.cap_qp * float(fn[0]) / m.kr,
+            "normal_force_n": float(fn[sel].mean()) if sel.any() else None, "weight_n": st.mass * Q.GRAVITY,
+            "arm_m": m.arm, "k_r": m.kr, "dt": O.dt}
+
+
+def impact(body: str, mu_r: float, v: float, omega0: float, profile: str = "paper",
+           angle_deg: float = 45.0, target: str = "pla") -> dict:
+    """An oblique impact on a plane at speed ``v`` [m/s], ``angle_deg`` from the normal, spin ``omega0``.
+
+    Sliding friction 0 and no gravity, so the spin changes only by the rolling moment
+    and, for the clump, by the lever of the normal force as its lowest member turns
+    away from under the centre (measured in the same impact with mu_r = 0 and
+    subtracted).  A constant torque mu_r R_arm F_n opposing the spin from the first
+    instant takes mu_r R_arm J_n / I off it, J_n the normal impulse, as long as the
+    spin does not reach 0.  ``target="quinoa"``: the plane is of quinoa (a
+    quinoa-quinoa contact, which the Python correction of PLA contacts does not touch).
+    """
+    out = {"check": "impact", "body": body, "target": target, "profile": profile, "mu_r": mu_r, "v": v,
+           "omega0": omega0}
+    for name, mr in (("geometry", 0.0), ("rolling", mu_r)):
+        key = "qp" if target == "pla" else "qq"
+        m = model(profile, **{f"mu_s_{key}": 0.0, f"mu_r_{key}": mr})
+        plane = big_plane(m, half=0.2)
+        if target == "quinoa":
+            O.bodies[plane].material = O.materials[m.quinoa]
+        facets = [plane] if target == "pla" else []
+        bid, _, inertia = _body(m, body, 0.0, lift=1e-5)
+        O.engines = m.engines(fix_command="fix()")
+        globals()["fix"] = lambda: m.fix_pla_contacts(facets)
+        newton = [e for e in O.engines if e.label == "newton"][0]
+        newton.gravity = Vector3(0.0, 0.0, 0.0)  # the impact alone: no weight before or after
+        st = O.bodies[bid].state
+        a = math.radians(angle_deg)
+        st.vel = Vector3(0.0, v * math.sin(a), -v * math.cos(a))
+        _set_spin(st, Vector3(omega0, 0.0, 0.0))
+        v_in = st.vel[2]
+        seen = {"touched": False, "steps": 0}
+
+        def record() -> bool:
+            c = bool(_contacts(bid))
+            seen["steps"] += c
+            seen["touched"] |= c
+            return seen["touched"] and not c
+
+        _each_step(record, int(0.1 / O.dt))
+        steps = seen["steps"]
+        out[f"spin_loss_{name}"] = omega0 - st.angVel[0]
+        out["normal_impulse"] = st.mass * (st.vel[2] - v_in)
+        out["contact_steps"], out["restitution"], out["k_r"] = steps, -st.vel[2] / v_in, m.kr
+        out["predicted_spin_loss"] = min(mu_r * m.arm * out["normal_impulse"] / inertia, omega0)
+    out["spin_loss"] = out["spin_loss_rolling"] - out["spin_loss_geometry"]
+    out["ratio"] = out["spin_loss"] / out["predicted_spin_loss"]
+    return out
+
+
+def slope(ratio: float, mu_r: float, duration: float = 0.3, profile: str = "paper") -> dict:
+    """A sphere at rest on PLA under gravity tilted to ``ratio`` times its rolling angle.
+
+    Rolling starts where the weight's moment about the contact, m g sin(b) r, exceeds
+    the cap mu_r R_arm m g cos(b): tan(b_c) = mu_r R_arm / r.  Sliding friction is the
+    quinoa-PLA one (0.49 at the middle level, far above tan(b_c)): the sphere rolls or
+    stays.  Returns the distance travelled over ``duration`` [s] after tilting.
+    """
+    m = model(profile, mu_r_qp=mu_r)
+    facets = [big_plane(m, half=0.2)]
+    r = m.r_member
+    bid = O.bodies.append(Q.utils.sphere((0, 0, r), r, material=m.quinoa))
+    O.engines = m.engines(fix_command="fix()")
+    globals()["fix"] = lambda: m.fix_pla_contacts(facets)
+    newton = [e for e in O.engines if e.label == "newton"][0]
+    O.run(int(0.02 / O.dt), True)
+    st = O.bodies[bid].state
+    x0 = st.pos[0]
+    b = math.atan(ratio * mu_r * m.arm / r)
+    newton.gravity = Vector3(Q.GRAVITY * math.sin(b), 0.0, -Q.GRAVITY * math.cos(b))
+    half = int(duration / 2 / O.dt)
+    O.run(half, True)
+    x_half = st.pos[0]
+    O.run(half, True)
+    # Rolling with the net moment m g r (sin b - (mu_r R_arm / r) cos b) about the contact:
+    # a = (5/7) g (sin b - (mu_r R_arm / r) cos b).
+    acc = 5.0 / 7.0 * Q.GRAVITY * (math.sin(b) - mu_r * m.arm / r * math.cos(b))
+    return {"check": "slope", "ratio": ratio, "angle_deg": math.degrees(b), "duration_s": duration,
+            "displacement_m": st.pos[0] - x0, "second_half_m": st.pos[0] - x_half,
+            "theory_m": 0.5 * max(acc, 0.0) * duration ** 2}
+
+
+def first(mu_r_qq: float, mu_r_qp: float, profile: str = "paper") -> dict:
+    """A sphere rolling onto PLA: is the quinoa-PLA cap in force in the contact's first step?
+
+    The sphere is dropped spinning onto the plate so that its contact is created while
+    it rolls; every step of the contact records the moment the law left and the cap it
+    should have: the largest ratio moment / (mu_r_qp R_arm F_n) over the contact's life.
+    """
+    m = model(profile, mu_r_qq=mu_r_qq, mu_r_qp=mu_r_qp, mu_s_qp=0.0)
+    facets = [big_plane(m)]
+    r = m.r_member
+    bid = O.bodies.append(Q.utils.sphere((0, 0, r + 2e-6), r, material=m.quinoa))
+    st = O.bodies[bid].state
+    st.vel, st.angVel = Vector3(0.0, 0.0, -0.05), Vector3(0.0, 200.0, 0.0)
+    O.engines = m.engines(fix_command="fix()")
+    globals()["fix"] = lambda: m.fix_pla_contacts(facets)
+    ratios, caps, w_before = [], [], st.angVel[1]
+
+    def record() -> bool:
+        for i in _contacts(bid):
+            limit = m.cap_qp * i.phys.normalForce.norm()
+            ratios.append(i.phys.momentBend.norm() / limit if limit > 0 else i.phys.momentBend.norm())
+            caps.append(i.phys.maxBendPl)
+        return len(ratios) >= 200
+
+    _each_step(record, int(0.005 / O.dt))
+    return {"check": "first", "mu_r_qq": mu_r_qq, "mu_r_qp": mu_r_qp, "steps": len(ratios),
+            "first_ratio": ratios[0] if ratios else None, "max_ratio": max(ratios) if ratios else None,
+            "caps": sorted(set(caps)), "cap_qp": m.cap_qp, "spin_change": w_before - st.angVel[1]}
 
 
 def pairs() -> dict:
@@ -168,7 +377,7 @@ def pairs() -> dict:
         kind = "qp" if i.id1 in facets or i.id2 in facets else "qq"
         out[kind].append({"tan_friction": i.phys.tangensOfFrictionAngle, "max_bend": i.phys.maxBendPl,
                           "betan": i.phys.betan, "kr": i.phys.kr})
-    out["r_member"] = m.r_member
+    out["r_member"], out["arm"] = m.r_member, m.arm
     out["input"] = {k: m.p[k] for k in P.FACTORS}
     return out
 
@@ -188,14 +397,39 @@ def main(argv: list[str] | None = None) -> int:
     r = sub.add_parser("roll", help="rolling sphere with rolling friction on PLA")
     r.add_argument("--mu-r", type=float, default=0.1)
     r.add_argument("--v0", type=float, default=0.1, help="initial speed [m/s]")
+    for name, helptext in (("spin", "spin-down of a sphere or clump on PLA"),
+                           ("impact", "spin after an oblique impact on PLA")):
+        c = sub.add_parser(name, help=helptext)
+        c.add_argument("--body", choices=["sphere", "clump"], default="sphere")
+        c.add_argument("--mu-r", type=float, default=0.11)
+        c.add_argument("--omega", type=float, default=20.0, help="initial spin [rad/s]")
+        if name == "impact":
+            c.add_argument("--v", type=float, default=1.0, help="impact speed [m/s]")
+            c.add_argument("--target", choices=["pla", "quinoa"], default="pla")
+    sl = sub.add_parser("slope", help="sphere on a slope below / above its rolling angle")
+    sl.add_argument("--ratio", type=float, required=True, help="tan(slope) / (mu_r R_arm / r)")
+    sl.add_argument("--mu-r", type=float, default=0.11)
+    fs = sub.add_parser("first", help="quinoa-PLA rolling cap in a new contact's first step")
+    fs.add_argument("--mu-r-qq", type=float, default=0.05)
+    fs.add_argument("--mu-r-qp", type=float, default=0.19)
     sub.add_parser("pairs", help="contact physics of quinoa-quinoa vs quinoa-PLA contacts")
+    ap.add_argument("--profile", choices=sorted(P.PROFILES), default="paper",
+                    help="moduli and time step of this profile (default paper)")
     a = ap.parse_args(argv)
     if a.check == "drop":
         res = drop(a.body, a.target, a.e, a.height, mass_fix=not a.no_mass_fix)
     elif a.check == "tilt":
         res = tilt(a.angle_deg, a.mu)
     elif a.check == "roll":
-        res = roll(a.mu_r, a.v0)
+        res = roll(a.mu_r, a.v0, a.profile)
+    elif a.check == "spin":
+        res = spin(a.body, a.mu_r, a.omega, a.profile)
+    elif a.check == "impact":
+        res = impact(a.body, a.mu_r, a.v, a.omega, a.profile, target=a.target)
+    elif a.check == "slope":
+        res = slope(a.ratio, a.mu_r, profile=a.profile)
+    elif a.check == "first":
+        res = first(a.mu_r_qq, a.mu_r_qp, a.profile)
     else:
         res = pairs()
     print(json.dumps(res))

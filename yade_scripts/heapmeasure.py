@@ -1,12 +1,14 @@
 """Angle of repose of a grain heap from grain positions (numpy only, no yade).
 
-Two estimates:
+Three readings (``READINGS`` holds each definition):
 
 * ``angle_height_deg``: the paper's Eq. (1), theta = arctan(2 l / D), D the chassis
-  diameter and l the heap height.  The top is found robustly: l is the median of
-  the ``TOP_K`` highest grain tops among the grains whose centre lies within
-  ``max(0.1 R, 1.5 L)`` of the axis (R chassis radius, L grain length), so one
-  grain perched on the apex does not decide it.
+  diameter and l the heap height read as the lab reads it on a repose tester: at the
+  apex, the highest grain top among the resting grains whose centre lies within
+  ``max(0.1 R, 1.5 L)`` of the axis (R chassis radius, L grain length).
+* ``angle_top5_deg``: Eq. (1) with l the median of the ``TOP_K`` highest grain tops
+  in the same zone (the project's reading before the apex; one perched grain does
+  not decide it).
 * ``angle_profile_deg``: the free surface h(r) -- in radial bins one grain
   length wide, each split into up to 12 angular sectors (fewer near the axis, so
   that a sector's arc is at least one grain length), the highest grain top in
@@ -24,6 +26,13 @@ import numpy as np
 TOP_K = 5
 SECTORS = 12
 FLANK = (0.25, 0.85)
+
+READINGS = {
+    "angle_height_deg": "Eq. 1, arctan(2 l / D), l the apex: the highest grain top of a resting grain "
+                        "whose centre lies within max(0.1 R, 1.5 L) of the chassis axis",
+    "angle_top5_deg": "Eq. 1 with l the median of the five highest grain tops in the same axis zone",
+    "angle_profile_deg": "slope of a straight line fitted to the free surface h(r) over 0.25 R <= r <= 0.85 R",
+}
 
 
 def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -65,8 +74,8 @@ def surface_profile(r: np.ndarray, theta: np.ndarray, top: np.ndarray, radius: f
 
 
 def heap_angles(x: np.ndarray, y: np.ndarray, top: np.ndarray, chassis_diameter: float,
-                grain_length: float) -> dict:
-    """Both repose-angle estimates of a heap on a chassis centred at the origin.
+                grain_length: float, resting: np.ndarray | None = None) -> dict:
+    """The three repose-angle readings of a heap on a chassis centred at the origin.
 
     Parameters
     ----------
@@ -78,26 +87,38 @@ def heap_angles(x: np.ndarray, y: np.ndarray, top: np.ndarray, chassis_diameter:
         D [m].
     grain_length : float
         L [m], sets the apex search radius and the profile bin width.
+    resting : bool array, optional
+        Grains that may give the apex (touching the heap, not in flight); default all.
 
     Returns
     -------
     dict
-        ``angle_height_deg``, ``heap_height_mm``, ``angle_profile_deg``,
-        ``profile_fit_r2``, ``surface_profile`` (``r_mm``, ``h_mm`` lists).
+        ``angle_height_deg`` and ``heap_height_mm`` (apex), ``angle_top5_deg`` and
+        ``heap_height_top5_mm`` (median of the five highest), ``angle_profile_deg``,
+        ``profile_fit_r2``, ``surface_profile`` (``r_mm``, ``h_mm`` lists); NaN where
+        the zone holds no grain.
     """
     radius = chassis_diameter / 2.0
     r = np.hypot(x, y)
     theta = np.arctan2(y, x)
     out: dict = {"angle_height_deg": float("nan"), "heap_height_mm": float("nan"),
+                 "angle_top5_deg": float("nan"), "heap_height_top5_mm": float("nan"),
                  "angle_profile_deg": float("nan"), "profile_fit_r2": float("nan"),
                  "surface_profile": {"r_mm": [], "h_mm": []}}
     if len(r) == 0:
         return out
-    central = top[r < max(0.1 * radius, 1.5 * grain_length)]
-    if len(central):
-        height = float(np.median(np.sort(central)[-TOP_K:]))
-        out["heap_height_mm"] = height * 1e3
-        out["angle_height_deg"] = math.degrees(math.atan(2.0 * height / chassis_diameter))
+    zone = r < max(0.1 * radius, 1.5 * grain_length)
+    rest = zone if resting is None else zone & np.asarray(resting, dtype=bool)
+
+    def eq1(height: float) -> float:
+        return math.degrees(math.atan(2.0 * height / chassis_diameter))
+
+    if rest.any():
+        apex = float(top[rest].max())
+        out["heap_height_mm"], out["angle_height_deg"] = apex * 1e3, eq1(apex)
+    if zone.any():
+        top5 = float(np.median(np.sort(top[zone])[-TOP_K:]))
+        out["heap_height_top5_mm"], out["angle_top5_deg"] = top5 * 1e3, eq1(top5)
     rc, h = surface_profile(r, theta, top, radius, grain_length)
     out["surface_profile"] = {"r_mm": [round(v * 1e3, 4) for v in rc],
                               "h_mm": [round(v * 1e3, 4) for v in h]}

@@ -89,20 +89,19 @@ SETTINGS: dict[str, Spec] = {
                             legacy=0.0),
     "full_heap_window_s": Spec("s", 0.0, INF, lo_open=True,
                                doc="window over which the heap's growth is judged", legacy=0.2),
-    "rolling_stiffness_factor": Spec("1", 0.0, INF, lo_open=True,
-                                     doc="k_r = factor * k_n * (mu_r R*)^2 (Ai et al. 2011)"),
-    "rolling_young_quinoa": Spec("Pa", 0.0, INF, legacy=0.0,
-                                 doc="quinoa modulus the rolling stiffness k_r is computed with "
-                                     "(0: young_quinoa); lets soft grains keep stiff grains' rolling springs"),
-    "rolling_young_pla": Spec("Pa", 0.0, INF, legacy=0.0,
-                              doc="PLA modulus the quinoa-PLA rolling stiffness is computed with (0: young_pla)"),
+    "rolling_stability": Spec("1", 0.0, 1.0, lo_open=True,
+                              doc="k_r = s^2 I / (2 dt^2) for every rolling spring, I the clump's smallest "
+                                  "moment of inertia: a spring between two free grains has omega dt = s; the "
+                                  "moment reaches its cap mu_r R_arm |F_n| after a turn of mu_r R_arm |F_n| / k_r "
+                                  "(docs/model.md)"),
     "ke_threshold": Spec("1", 0.0, INF, lo_open=True,
                          doc="rest: kinetic energy per grain / (m g L) below this"),
     "rest_window_s": Spec("s", 0.0, INF, lo_open=True, doc="rest must hold this long"),
     "max_time_s": Spec("s", 0.0, INF, lo_open=True, doc="safety net on simulated time"),
     "checkpoint_interval_s": Spec("s", 0.0, INF, lo_open=True, doc="simulated time between checkpoints"),
     "rolling_fix_period": Spec("steps", 1, 10**6, integer=True,
-                               doc="steps between corrections of quinoa-PLA rolling caps"),
+                               doc="steps between corrections of new quinoa-PLA rolling caps (1: every "
+                                   "contact has its own cap from its first step)"),
 }
 
 SPECS: dict[str, Spec] = {**FACTORS, **SETTINGS}
@@ -137,14 +136,13 @@ _PAPER: dict[str, Any] = {
     "generation_rate": 3000.0,
     "full_heap_ratio": 0.05,           # n_grains is a cap: a full heap on 50 mm needs fewer
     "full_heap_window_s": 0.2,
-    "rolling_stiffness_factor": 2.25,
-    "rolling_young_quinoa": 0.0,
-    "rolling_young_pla": 0.0,
+    # The stiffest rolling spring the step allows, with margin: omega dt = 0.3 (docs/model.md "Rolling").
+    "rolling_stability": 0.3,
     "ke_threshold": 1e-4,
     "rest_window_s": 0.05,
     "max_time_s": 12.0,
     "checkpoint_interval_s": 0.05,
-    "rolling_fix_period": 20,
+    "rolling_fix_period": 1,
 }
 
 # `tiny`: for tests only -- 500 grains on a 20 mm chassis 10 mm under the outlet, soft

@@ -7,8 +7,8 @@ Traps of YADE 2023.02a handled here (see shared/YADE_NOTES.md):
 - clump members carry the clump's mass, so Mindlin damping gives the input
   restitution (otherwise clumps bounce with e = 0.60-0.74 for an input 0.5);
 - rolling friction is one value per functor: ``eta`` is set for quinoa-quinoa
-  contacts and :func:`fix_pla_contacts` overwrites the cap (and rolling
-  stiffness) of quinoa-PLA contacts every few steps;
+  contacts and :func:`fix_pla_contacts`, run right after the interaction loop,
+  gives each quinoa-PLA contact its own cap from the step it is created;
 - the time step is computed from the Rayleigh formula, not from the empty scene;
 - ``NewtonIntegrator.damping = 0`` (EDEM-like: no numerical damping).
 """
@@ -92,6 +92,39 @@ def template_volume(template: list[tuple[tuple[float, float, float], float]], n:
     return float(inside.mean() * np.prod(hi - lo))
 
 
+def template_inertia_min(template: list[tuple[tuple[float, float, float], float]], density: float,
+                         n: int = 80) -> float:
+    """Smallest principal moment of inertia of the clump about its centre of mass [kg m^2].
+
+    Integrated on the same regular ``n``^3 grid as :func:`template_volume` (overlaps
+    counted once; within 1 % of YADE's discretised clump inertia).
+    """
+    c = np.array([m[0] for m in template])
+    r = np.array([m[1] for m in template])
+    lo, hi = (c - r[:, None]).min(axis=0), (c + r[:, None]).max(axis=0)
+    axes = [lo[k] + (np.arange(n) + 0.5) * (hi[k] - lo[k]) / n for k in range(3)]
+    gx, gy, gz = np.meshgrid(*axes, indexing="ij")
+    pts = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
+    inside = np.zeros(len(pts), dtype=bool)
+    for ci, ri in zip(c, r):
+        inside |= ((pts - ci) ** 2).sum(axis=1) <= ri * ri
+    q = pts[inside] - pts[inside].mean(axis=0)
+    dm = density * float(np.prod(hi - lo)) / n ** 3
+    tensor = dm * ((q ** 2).sum() * np.eye(3) - q.T @ q)
+    return float(np.linalg.eigvalsh(tensor).min())
+
+
+def rolling_stiffness(stability: float, inertia: float, dt: float) -> float:
+    """k_r = s^2 I / (2 dt^2) [N m/rad]: a spring between two free grains has omega dt = s.
+
+    Mindlin's rolling spring is uncapped in the steps where the law has set the normal
+    force of a separating damped contact to 0; there it is a free spring between two
+    grains of inertia ``I`` (relative mode omega^2 = 2 k_r / I), which the leapfrog
+    integrator keeps bounded only for omega dt well below 2.
+    """
+    return stability ** 2 * inertia / (2.0 * dt * dt)
+
+
 def rayleigh_time_step(radius: float, density: float, young: float, poisson: float) -> float:
     """Rayleigh time step T_R = pi r sqrt(rho/G) / (0.1631 nu + 0.8766) [s]."""
     shear = young / (2.0 * (1.0 + poisson))
@@ -103,16 +136,29 @@ def effective_modulus(e1: float, nu1: float, e2: float, nu2: float) -> float:
     return 1.0 / ((1.0 - nu1 ** 2) / e1 + (1.0 - nu2 ** 2) / e2)
 
 
-def rolling_stiffness(factor: float, mu_r: float, e_star: float, r_star: float, force: float) -> float:
-    """Rolling stiffness k_r = factor * k_n * (mu_r R*)^2 at normal force ``force`` [N m/rad].
+def rolling_arm(template: list[tuple[tuple[float, float, float], float]], n: int = 4000) -> float:
+    """Mean distance from the clump's centre of mass to a point of its outer surface [m].
 
-    k_n is the Hertz tangent stiffness 1.5 k_no sqrt(delta) with
-    k_no = 4/3 E* sqrt(R*); factor 2.25 is Ai et al. (2011), Powder Technol. 206.
+    EDEM's standard rolling friction uses R_i, the distance from the contact point to
+    the particle's centre of mass.  Per contact that would need a Python pass over every
+    contact at every step; the model uses its mean over the clump's outer surface (the
+    member spheres' surface outside the other members, area-weighted), a constant of the
+    grain's shape.  ``n`` points per member on a Fibonacci lattice (deterministic).
     """
-    kno = 4.0 / 3.0 * e_star * math.sqrt(r_star)
-    delta = (force / kno) ** (2.0 / 3.0)
-    kn = 1.5 * kno * math.sqrt(delta)
-    return factor * kn * (mu_r * r_star) ** 2
+    c = np.array([m[0] for m in template])
+    r = np.array([m[1] for m in template])
+    k = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * k / n
+    phi = math.pi * (1.0 + 5.0 ** 0.5) * k
+    unit = np.column_stack([np.sqrt(1.0 - z * z) * np.cos(phi), np.sqrt(1.0 - z * z) * np.sin(phi), z])
+    com = c.mean(axis=0)  # equal members on a symmetric ring: the centroid is the centre of mass
+    dist, weight = [], []
+    for ci, ri in zip(c, r):
+        pts = ci + ri * unit
+        outside = np.all(((pts[:, None, :] - c[None, :, :]) ** 2).sum(axis=2) >= r[None, :] ** 2 * (1 - 1e-9), axis=1)
+        dist.append(np.linalg.norm(pts[outside] - com, axis=1))
+        weight.append(np.full(outside.sum(), ri * ri))  # area per point ~ r^2 / n
+    return float(np.average(np.concatenate(dist), weights=np.concatenate(weight)))
 
 
 class Model:
@@ -137,21 +183,16 @@ class Model:
         self.dt = p["timestep_fraction"] * self.dt_rayleigh
         self.grain_volume = template_volume(self.template)
         self.grain_mass = self.grain_volume * p["density_quinoa"]
-        # k_r may come from other moduli than the contacts' (rolling_young_*): a softened grain
-        # keeps the rolling spring, hence the elastic roll before the cap, of the stiff one.
-        eq = p["rolling_young_quinoa"] or p["young_quinoa"]
-        ep = p["rolling_young_pla"] or p["young_pla"]
-        e_qq = effective_modulus(eq, p["poisson_quinoa"], eq, p["poisson_quinoa"])
-        e_qp = effective_modulus(eq, p["poisson_quinoa"], ep, p["poisson_pla"])
-        # Characteristic load for k_r: the weight of about ten grains (a heap a few grains deep).
-        force = 10.0 * self.grain_mass * GRAVITY
-        # mu_r = 0 means no rolling moment: k_r = 0.  (A cap of 0 is no cap in YADE's Mindlin
-        # law -- `if (MomentMax > 0)` -- so a spring with k_r > 0 would stay elastic, uncapped.)
-        self.kr_qq = rolling_stiffness(p["rolling_stiffness_factor"], p["mu_r_qq"], e_qq,
-                                       self.r_member / 2.0, force) if p["mu_r_qq"] > 0 else 0.0
-        # Facets: Ig2_Facet_Sphere_ScGeom uses refR1 = 2 r, so R* = 2r/3 in the Hertz law.
-        self.kr_qp = rolling_stiffness(p["rolling_stiffness_factor"], p["mu_r_qp"], e_qp,
-                                       2.0 * self.r_member / 3.0, force) if p["mu_r_qp"] > 0 else 0.0
+        # Rolling resistance (docs/model.md "Rolling"): one elastic-plastic spring per contact,
+        # as stiff as the time step allows (k_r from the clump's inertia and dt, the same for
+        # every pair, not from the moduli), capped at mu_r R_arm |F_n| with EDEM's arm (centre
+        # of mass to contact point, averaged over the grain's surface): a constant torque once
+        # the grain has turned by mu_r R_arm |F_n| / k_r.
+        self.inertia_min = template_inertia_min(self.template, p["density_quinoa"])
+        self.kr = rolling_stiffness(p["rolling_stability"], self.inertia_min, self.dt)
+        self.arm = rolling_arm(self.template)
+        self.cap_qq = p["mu_r_qq"] * self.arm
+        self.cap_qp = p["mu_r_qp"] * self.arm
         if existing:
             labels = [m.label for m in O.materials]
             self.quinoa, self.pla = labels.index("quinoa"), labels.index("pla")
@@ -169,15 +210,25 @@ class Model:
         q, s = self.quinoa, self.pla
         return MatchMaker(matches=((q, q, qq), (q, s, qp), (s, s, qp)))
 
-    def engines(self, extra: list | None = None) -> list:
-        """ForceResetter, collider, Hertz-Mindlin interaction loop, Newton; then ``extra``."""
+    def engines(self, extra: list | None = None, fix_command: str | None = None) -> list:
+        """ForceResetter, collider, Hertz-Mindlin interaction loop, Newton; then ``extra``.
+
+        ``fix_command`` (a PyRunner command calling :meth:`fix_pla_contacts`) runs right
+        after the interaction loop, every ``rolling_fix_period`` steps: at 1 a new
+        quinoa-PLA contact has its own rolling cap in the step it is created, before
+        the integrator moves the grain with it.
+        """
         p = self.p
+        # Ip2's cap is eta * Rmean, Rmean = r for two equal members.  mu_r = 0 means no rolling
+        # moment: k_r = 0.  (A cap of 0 is no cap in YADE's Mindlin law -- `if (MomentMax > 0)` --
+        # so a spring with k_r > 0 would stay elastic, uncapped.)
         ip2 = Ip2_FrictMat_FrictMat_MindlinPhys(
             en=self.per_pair(p["restitution_qq"], p["restitution_qp"]),
             es=self.per_pair(p["restitution_qq"], p["restitution_qp"]),
             frictAngle=self.per_pair(math.atan(p["mu_s_qq"]), math.atan(p["mu_s_qp"])),
-            # maxBendPl = eta * Rmean; Rmean = r for two equal members: cap = mu_r_qq r |Fn|.
-            krot=self.kr_qq, eta=p["mu_r_qq"], ktwist=0.0)
+            krot=self.kr if self.cap_qq > 0 else 0.0, eta=self.cap_qq / self.r_member, ktwist=0.0)
+        fix = [PyRunner(iterPeriod=p["rolling_fix_period"], command=fix_command, label="rolling_fix")] \
+            if fix_command else []
         return [
             ForceResetter(),
             # targetInterv=-1: every body's box grows by the full verletDist.  YADE's
@@ -188,34 +239,51 @@ class Model:
                                   verletDist=0.1 * self.r_member, targetInterv=-1),
             InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom()], [ip2],
                             [Law2_ScGeom_MindlinPhys_Mindlin(includeMoment=True)]),
+        ] + fix + [
             NewtonIntegrator(gravity=(0.0, 0.0, -GRAVITY), damping=0.0, label="newton"),
         ] + list(extra or [])
 
     def fix_pla_contacts(self, facet_ids: list[int]) -> int:
-        """Give quinoa-PLA contacts their own rolling cap and stiffness.
+        """Hold every quinoa-PLA contact to its own rolling cap, from its first step.
 
-        YADE has one ``eta`` per functor, so new facet contacts start with the
-        quinoa-quinoa cap ``mu_r_qq * 1.5 r``; this sets ``mu_r_qp * r`` (the
-        sphere's radius is the rolling arm on a plane, as in EDEM).  With
-        ``mu_r_qp = 0`` it also clears the bending moment stored before the fix.
+        Run after the interaction loop, every step.  Two defects of YADE 2023.02a are
+        corrected here, on PLA contacts:
+
+        - one ``eta`` per functor: a new facet contact starts with the quinoa-quinoa cap
+          (times 1.5: ``Ig2_Facet_Sphere_ScGeom`` counts the facet as a sphere of radius
+          2 r); this sets ``mu_r_qp R_arm``;
+        - no cap at zero normal force: Mindlin sets the normal force to 0 while a damped
+          contact separates (no attraction) and then skips the cap (``if (MomentMax > 0)``),
+          so the spring grows unbounded for those steps; EDEM's torque is 0 there.
+
+        Where this step's moment exceeds ``mu_r_qp R_arm |F_n|`` it is cut back to it and
+        the torque the law applied this step is corrected by the difference.
 
         Returns
         -------
         int
-            Number of contacts corrected.
+            Number of moments cut back in this call.
         """
-        cap = self.p["mu_r_qp"] * self.r_member
+        cap = self.cap_qp
+        kr = self.kr if cap > 0 else 0.0
         zero = yade.Vector3(0.0, 0.0, 0.0)
         n = 0
         for fid in facet_ids:
             for i in O.bodies[fid].intrs():
-                if i.isReal:
-                    i.phys.maxBendPl = cap
-                    i.phys.kr = self.kr_qp
-                    if cap == 0.0:
-                        # YADE applies no cap of 0, and k_r = 0 would freeze the moment the quinoa-quinoa
-                        # spring stored: a constant torque (a rolling sphere lost 15 % of its speed in 10 ms).
-                        i.phys.momentBend = zero
+                if not i.isReal:
+                    continue
+                ph = i.phys
+                if ph.maxBendPl != cap or ph.kr != kr:
+                    ph.maxBendPl, ph.kr = cap, kr
+                old = yade.Vector3(ph.momentBend)  # a copy: the attribute is a view of the phys
+                size = old.norm()
+                limit = cap * ph.normalForce.norm()
+                if size > limit:
+                    new = old * (limit / size) if limit > 0 else zero
+                    ph.momentBend = new
+                    # Mindlin applies +moment to id2 and -moment to id1 (the fixed facet).
+                    grain, sign = (i.id2, 1.0) if i.id1 == fid else (i.id1, -1.0)
+                    O.forces.addT(grain, (new - old) * sign)
                     n += 1
         return n
 

@@ -32,8 +32,32 @@ from runfiles import atomic_write_json, atomic_write_text, exit_now  # noqa: E40
 CHECKPOINT = "checkpoint.yade.gz"
 # trace.csv: progress every 4 checks (0.02 s simulated): time [s], step, wall time [s],
 # grains generated, alive (not removed), in the funnel (above the outlet), removed,
-# kinetic energy per grain / (m g L) [1].
-TRACE_COLUMNS = ("t_s", "step", "wall_s", "generated", "alive", "in_funnel", "removed", "ke_norm")
+# kinetic energy per grain / (m g L) [1]; once feeding has stopped also the three angle
+# readings [deg] of the heap as it settles (heapmeasure.READINGS; empty before).
+TRACE_COLUMNS = ("t_s", "step", "wall_s", "generated", "alive", "in_funnel", "removed", "ke_norm",
+                 "angle_height_deg", "angle_top5_deg", "angle_profile_deg")
+# A grain may give the apex when it touches something and moves slower than this [m/s]: a
+# grain in flight or bouncing off the apex does not (a heap at the rest threshold moves at mm/s).
+REST_SPEED = 0.05
+
+
+def provenance(root: Path) -> dict:
+    """The project commit this code is at and whether tracked files differ from it.
+
+    ``{"commit": sha or "unknown", "dirty": bool or None}``; never raises (no git, no repo).
+    """
+    import subprocess
+
+    def git(*args: str) -> str | None:
+        try:
+            cp = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True, timeout=30)
+        except (OSError, subprocess.SubprocessError):
+            return None
+        return cp.stdout if cp.returncode == 0 else None
+
+    sha = git("rev-parse", "HEAD")
+    status = git("status", "--porcelain", "--untracked-files=no")
+    return {"commit": sha.strip() if sha else "unknown", "dirty": bool(status.strip()) if status is not None else None}
 
 
 def load_params(path: Path) -> dict:
@@ -85,7 +109,7 @@ class Repose:
         self.state = {"generated": 0, "removed": 0, "rest_since": None,
                       "feed_cap": None, "heap_full_at_s": None, "growth": [],
                       "stop_reason": None, "wall_time_s": 0.0, "segments": 0,
-                      "checks": 0, "trace": [], "rng": None, "grains": []}
+                      "checks": 0, "trace": [], "rng": None, "grains": [], "provenance": []}
 
     # -- set-up ------------------------------------------------------------------------
     def build(self) -> None:
@@ -104,11 +128,10 @@ class Repose:
         steps = lambda seconds: max(1, int(round(seconds / O.dt)))  # noqa: E731
         O.engines = self.model.engines([
             PyRunner(iterPeriod=steps(0.005), command="run.generate()", label="generator"),
-            PyRunner(iterPeriod=p["rolling_fix_period"], command="run.fix_contacts()"),
             PyRunner(iterPeriod=steps(0.005), command="run.housekeeping()", label="housekeeper"),
             PyRunner(iterPeriod=steps(p["checkpoint_interval_s"]), command="run.checkpoint()",
                      label="checkpointer"),
-        ])
+        ], fix_command="run.fix_contacts()")
         self.rng = self.np.random.default_rng(p["seed"])
         self.generate()
 
@@ -228,8 +251,12 @@ class Repose:
         self.state["checks"] += 1
         if self.state["checks"] % 4 == 0:
             wall = self.state["wall_time_s"] + time.time() - self.t_wall
+            readings = ["", "", ""]
+            if self.state["generated"] >= self.feed_cap():
+                ang = self.measure()
+                readings = [round(ang[k], 4) for k in ("angle_height_deg", "angle_top5_deg", "angle_profile_deg")]
             self.state["trace"].append([round(O.time, 5), O.iter, round(wall, 2), self.state["generated"],
-                                        len(alive), in_funnel, self.state["removed"], ke_norm])
+                                        len(alive), in_funnel, self.state["removed"], ke_norm] + readings)
         if self.state["checks"] % 20 == 0:
             wall = self.state["wall_time_s"] + time.time() - self.t_wall
             self.log(f"t = {O.time:.3f} s  step {O.iter}  wall {wall:.0f} s  generated "
@@ -255,6 +282,7 @@ class Repose:
     def run(self) -> None:
         self.t_wall = time.time()
         self.state["segments"] += 1
+        self.state.setdefault("provenance", []).append(provenance(Path(__file__).resolve().parents[1]))
         # Profiling on request only (benchmarks): per-engine times cost a little.
         self.O.timingEnabled = os.environ.get("QUINOA_TIMING") == "1"
         self.O.run(-1, True)
@@ -271,19 +299,45 @@ class Repose:
         return out
 
     def grains_arrays(self):
-        """Centres (n, 3) [m] and orientations (n, 4: w, x, y, z) of the grains alive."""
+        """Centres (n, 3) [m], orientations (n, 4: w, x, y, z) and speeds (n,) [m/s] of the grains alive."""
         np, O = self.np, self.O
-        pos, quat = [], []
+        pos, quat, speed = [], [], []
         for cid in self.state["grains"]:
             b = O.bodies[cid]
             if b is None:
                 continue
             pos.append(tuple(b.state.pos))
+            speed.append(b.state.vel.norm())
             q = b.state.ori
             axis, angle = q.toAxisAngle()
             s = math.sin(angle / 2.0)
             quat.append((math.cos(angle / 2.0), axis[0] * s, axis[1] * s, axis[2] * s))
-        return np.array(pos).reshape(-1, 3), np.array(quat).reshape(-1, 4)
+        return np.array(pos).reshape(-1, 3), np.array(quat).reshape(-1, 4), np.array(speed)
+
+    def touching(self, cid: int) -> bool:
+        """True when a member of clump ``cid`` has a real contact."""
+        O = self.O
+        return any(i.isReal for m in O.bodies[cid].shape.members.keys() for i in O.bodies[m].intrs())
+
+    def measure(self) -> dict:
+        """The three angle readings of the grains below the outlet now (``heapmeasure.heap_angles``)."""
+        import heapmeasure as H
+
+        np, p = self.np, self.p
+        pos, quat, speed = self.grains_arrays()
+        if not len(pos):
+            return H.heap_angles(np.zeros(0), np.zeros(0), np.zeros(0), p["chassis_diameter"], p["grain_length"])
+        offsets = np.array([m[0] for m in self.model.template])
+        radii = np.array([m[1] for m in self.model.template])
+        on = pos[:, 2] < self.z_outlet
+        top = H.grain_tops(pos, quat, offsets, radii)
+        ids = [c for c in self.state["grains"] if self.O.bodies[c] is not None]
+        # Contacts are looked up only where the apex can be: slow grains near the axis.
+        zone = np.hypot(pos[:, 0], pos[:, 1]) < max(0.1 * p["chassis_diameter"] / 2.0, 1.5 * p["grain_length"])
+        resting = (speed < REST_SPEED) & zone
+        resting[resting] = [self.touching(ids[k]) for k in np.flatnonzero(resting)]
+        return H.heap_angles(pos[on, 0], pos[on, 1], top[on], p["chassis_diameter"], p["grain_length"],
+                             resting=resting[on])
 
     def finish(self) -> dict:
         """Measure the heap, write heap.csv, heap.vtk and result.json."""
@@ -291,12 +345,12 @@ class Repose:
         from runfiles import write_heap_csv, write_vtk_spheres
 
         np, p = self.np, self.p
-        pos, quat = self.grains_arrays()
+        pos, quat, _ = self.grains_arrays()
         offsets = np.array([m[0] for m in self.model.template])
         radii = np.array([m[1] for m in self.model.template])
         on = pos[:, 2] < self.z_outlet if len(pos) else np.zeros(0, bool)
         top = H.grain_tops(pos, quat, offsets, radii) if len(pos) else np.zeros(0)
-        ang = H.heap_angles(pos[on, 0], pos[on, 1], top[on], p["chassis_diameter"], p["grain_length"])
+        ang = self.measure()
         write_heap_csv(self.outdir / "heap.csv", pos, quat, top)
         atomic_write_text(self.outdir / "trace.csv", "\n".join(
             [",".join(TRACE_COLUMNS)] + [",".join(map(str, r)) for r in self.state["trace"]]) + "\n")
@@ -314,7 +368,10 @@ class Repose:
             "profile": p["profile"],
             "angle_height_deg": ang["angle_height_deg"],
             "angle_profile_deg": ang["angle_profile_deg"],
+            "angle_top5_deg": ang["angle_top5_deg"],
             "heap_height_mm": ang["heap_height_mm"],
+            "heap_height_top5_mm": ang["heap_height_top5_mm"],
+            "angle_definitions": H.READINGS,
             "grains_generated": self.state["generated"],
             "heap_full_at_s": self.state.get("heap_full_at_s"),
             "grains_on_chassis": int(on.sum()),
@@ -337,6 +394,9 @@ class Repose:
                        "half_angle_deg": p["funnel_half_angle_deg"]},
             "profile_fit_r2": ang["profile_fit_r2"],
             "surface_profile": ang["surface_profile"],
+            "rolling": {"stiffness_n_m_per_rad": self.model.kr, "arm_m": self.model.arm,
+                        "cap_qq_m": self.model.cap_qq, "cap_qp_m": self.model.cap_qp},
+            "provenance": {**self.state["provenance"][-1], "segments": self.state["provenance"]},
             "params": p,
         }
         if self.O.timingEnabled:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import argparse
 
 from analysis import figures, screening
-from analysis.designs import DUMMIES_DEFAULT, plackett_burman
+from analysis.designs import DUMMIES_DEFAULT, PB_MATRICES, plackett_burman
 from analysis.errors import InputError
 from analysis.stages.common import (RESPONSE, add_common, announce, decision, run_stage_design, stage_dir,
                                     write_json, write_text)
@@ -79,6 +79,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--factors", help="screened factors (default: all of factors.csv)")
     parser.add_argument("--dummies", default=",".join(DUMMIES_DEFAULT), help="dummy columns (default %(default)s)")
     parser.add_argument("--centre", type=int, default=1, help="centre points (default %(default)s)")
+    parser.add_argument("--matrix", choices=PB_MATRICES, default="paper",
+                        help="paper: Table 3's rows and signs; generated: pyDOE3's (default %(default)s)")
     parser.add_argument("--screen-alpha", type=float, default=0.05, help="significance level (default %(default)s)")
     parser.add_argument("--significant", help="override: the factors that go on, e.g. E,F,G")
 
@@ -89,7 +91,7 @@ def main(args: argparse.Namespace) -> int:
     symbols = parse_list(args.factors, "--factors") if args.factors else list(factors.index)
     dummies = parse_list(args.dummies, "--dummies")
     override = parse_list(args.significant, "--significant") if args.significant else None
-    table = plackett_burman(factors, symbols, dummies, args.centre, args.base_seed)
+    table = plackett_burman(factors, symbols, dummies, args.centre, args.base_seed, args.matrix)
     responses = run_stage_design("pb", table, args)
     result = screening.screen(responses, RESPONSE, symbols, dummies, args.screen_alpha)
     folder = stage_dir(args.results, "pb")

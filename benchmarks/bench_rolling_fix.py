@@ -1,0 +1,71 @@
+"""Cost of the quinoa-PLA rolling fix on a full-size heap: every step against every 20 and none.
+
+Usage (Debian's python3, module form of yade: no network port)::
+
+    /usr/bin/python3 benchmarks/bench_rolling_fix.py CHECKPOINT PARAMS.json [--steps 200] [--repeats 5]
+
+CHECKPOINT is the ``checkpoint.yade.gz`` of a full-size repose run (for example one
+saved by a run that was stopped before it finished), PARAMS.json its ``params.json``.
+The scene is loaded once; for each variant the study's engines are built with
+``quinoa.Model.engines`` -- the fix (``Model.fix_pla_contacts`` over every facet) run
+right after the interaction loop every 1 or 20 steps, or not at all -- and
+``--steps`` steps are timed, the variants in turn, ``--repeats`` times (the same scene
+and load for all; the scene moves on between repeats, so each repeat times a slightly
+later heap).  Prints one JSON object: median wall seconds per step of each variant and
+the ratios to ``none`` and to ``every_20`` (the period before issue 18).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "yade_scripts"))
+import params as P  # noqa: E402
+import quinoa as Q  # noqa: E402
+
+VARIANTS = {"every_step": 1, "every_20": 20, "none": None}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("checkpoint", type=Path)
+    ap.add_argument("params", type=Path, help="the run's params.json")
+    ap.add_argument("--steps", type=int, default=200)
+    ap.add_argument("--repeats", type=int, default=5)
+    a = ap.parse_args(argv)
+    echo = json.loads(a.params.read_text())["params"]
+    # A checkpoint of an older model may echo settings that no longer exist: keep the known ones.
+    raw = {k: v for k, v in echo.items() if k in P.SPECS or k == "profile"}
+    O = Q.O
+    O.load(str(a.checkpoint))
+    from yade.wrapper import Facet
+
+    facets = [b.id for b in O.bodies if isinstance(b.shape, Facet)]
+    times: dict[str, list[float]] = {k: [] for k in VARIANTS}
+    import __main__
+
+    grains = sum(1 for b in O.bodies if b.isClump)
+    contacts = sum(1 for f in facets for i in O.bodies[f].intrs() if i.isReal)
+    for _ in range(a.repeats):
+        for name, period in VARIANTS.items():
+            model = Q.Model(P.resolve(raw | {"rolling_fix_period": period or 1}), existing=True)
+            __main__.bench_fix = lambda m=model: m.fix_pla_contacts(facets)
+            O.engines = model.engines(fix_command="bench_fix()" if period else None)
+            t0 = time.perf_counter()
+            O.run(a.steps, True)
+            times[name].append((time.perf_counter() - t0) / a.steps)
+    med = {k: statistics.median(v) for k, v in times.items()}
+    print(json.dumps({"grains": grains, "facet_contacts_at_start": contacts, "steps": a.steps,
+                      "repeats": a.repeats, "median_s_per_step": med,
+                      "ratio_to_none": {k: med[k] / med["none"] for k in med},
+                      "ratio_to_every_20": {k: med[k] / med["every_20"] for k in med},
+                      "all_s_per_step": times}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
