@@ -11,8 +11,9 @@ The scene is loaded once; for each variant the study's engines are built with
 right after the interaction loop every 1 or 20 steps, or not at all -- and
 ``--steps`` steps are timed, the variants in turn, ``--repeats`` times (the same scene
 and load for all; the scene moves on between repeats, so each repeat times a slightly
-later heap).  Prints one JSON object: median wall seconds per step of each variant and
-the ratios to ``none`` and to ``every_20`` (the period before issue 18).
+later heap).  Prints one JSON object: median wall and CPU seconds per step of each
+variant and the ratios to ``none`` and to ``every_20`` (the period before issue 18); on
+a loaded machine the CPU figures are the ones to read.
 """
 from __future__ import annotations
 
@@ -46,6 +47,7 @@ def main(argv: list[str] | None = None) -> int:
 
     facets = [b.id for b in O.bodies if isinstance(b.shape, Facet)]
     times: dict[str, list[float]] = {k: [] for k in VARIANTS}
+    cpu: dict[str, list[float]] = {k: [] for k in VARIANTS}
     import __main__
 
     grains = sum(1 for b in O.bodies if b.isClump)
@@ -55,15 +57,19 @@ def main(argv: list[str] | None = None) -> int:
             model = Q.Model(P.resolve(raw | {"rolling_fix_period": period or 1}), existing=True)
             __main__.bench_fix = lambda m=model: m.fix_pla_contacts(facets)
             O.engines = model.engines(fix_command="bench_fix()" if period else None)
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             O.run(a.steps, True)
             times[name].append((time.perf_counter() - t0) / a.steps)
+            cpu[name].append((time.process_time() - c0) / a.steps)
     med = {k: statistics.median(v) for k, v in times.items()}
+    med_cpu = {k: statistics.median(v) for k, v in cpu.items()}
     print(json.dumps({"grains": grains, "facet_contacts_at_start": contacts, "steps": a.steps,
                       "repeats": a.repeats, "median_s_per_step": med,
                       "ratio_to_none": {k: med[k] / med["none"] for k in med},
                       "ratio_to_every_20": {k: med[k] / med["every_20"] for k in med},
-                      "all_s_per_step": times}))
+                      "median_cpu_s_per_step": med_cpu,
+                      "cpu_ratio_to_every_20": {k: med_cpu[k] / med_cpu["every_20"] for k in med_cpu},
+                      "all_s_per_step": times, "all_cpu_s_per_step": cpu}))
     return 0
 
 

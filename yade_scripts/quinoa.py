@@ -270,20 +270,26 @@ class Model:
         n = 0
         for fid in facet_ids:
             for i in O.bodies[fid].intrs():
-                if not i.isReal:
-                    continue
                 ph = i.phys
-                if ph.maxBendPl != cap or ph.kr != kr:
+                if ph is None:  # a potential contact (bounding boxes only)
+                    continue
+                # After its first step a contact with a normal force is capped by the law itself:
+                # only new contacts and contacts at zero normal force need work (cheap tests first:
+                # this pass runs every step over every facet contact).
+                new_contact = ph.maxBendPl != cap or ph.kr != kr
+                if not new_contact and ph.normalForce.squaredNorm() > 0.0:
+                    continue
+                if new_contact:
                     ph.maxBendPl, ph.kr = cap, kr
                 old = yade.Vector3(ph.momentBend)  # a copy: the attribute is a view of the phys
                 size = old.norm()
                 limit = cap * ph.normalForce.norm()
                 if size > limit:
-                    new = old * (limit / size) if limit > 0 else zero
-                    ph.momentBend = new
+                    moment = old * (limit / size) if limit > 0 else zero
+                    ph.momentBend = moment
                     # Mindlin applies +moment to id2 and -moment to id1 (the fixed facet).
                     grain, sign = (i.id2, 1.0) if i.id1 == fid else (i.id1, -1.0)
-                    O.forces.addT(grain, (new - old) * sign)
+                    O.forces.addT(grain, (moment - old) * sign)
                     n += 1
         return n
 
