@@ -56,14 +56,12 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-from analysis import calibrate, designs, fakes, rsm, screening  # noqa: E402
-from analysis.stages import bbd as bbd_stage, pb as pb_stage, steepest as steepest_stage  # noqa: E402
-from analysis.errors import InputError  # noqa: E402
-from analysis.paths import RESULTS  # noqa: E402
-from analysis.tables import jsonable, read_factors  # noqa: E402
-from analysis.verification import verify_values  # noqa: E402
+from analysis import calibrate, designs, fakes, rsm, screening
+from analysis.stages import bbd as bbd_stage, pb as pb_stage, steepest as steepest_stage
+from analysis.errors import InputError
+from analysis.paths import RESULTS
+from analysis.tables import jsonable, read_factors
+from analysis.verification import verify_values
 
 TARGET = 28.14
 N_STEPS = 6

@@ -32,9 +32,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-from analysis.paths import REPOSE_SCRIPT, YADE_PYTHON, YADE_SCRIPTS  # noqa: E402
+from analysis.paths import REPOSE_SCRIPT, YADE_PYTHON, YADE_SCRIPTS
 
 VARIANTS = {  # name: (targetInterv, verletDist / member radius, funnel bands)
     "yade_default": (100, 0.25, 1),

@@ -32,9 +32,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-from analysis.paths import REPOSE_SCRIPT, YADE_PYTHON  # noqa: E402
+from analysis.paths import REPOSE_SCRIPT, YADE_PYTHON
 
 FACTOR_KEYS = ("poisson_quinoa", "poisson_pla", "restitution_qq", "restitution_qp",
                "mu_s_qq", "mu_s_qp", "mu_r_qq", "mu_r_qp")

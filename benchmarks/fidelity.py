@@ -44,11 +44,9 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-from analysis import designs, driver  # noqa: E402
-from analysis.paths import FACTORS_CSV, RESULTS  # noqa: E402
-from analysis.tables import read_factors  # noqa: E402
+from analysis import designs, driver
+from analysis.paths import FACTORS_CSV, RESULTS
+from analysis.tables import read_factors
 
 REDUCED = driver.params.REDUCED_HEAP
 # E, F, G [1] of each point; the paper's calibrated point is that of results/paper_full.

@@ -6,16 +6,12 @@ projection of an unfinished paper run must come out as computed by hand.
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import pytest
 
-from analysis.paths import BENCHMARKS
+from benchmarks import bench_profiles as B
 from tests.yaderun import MIDDLE
-
-sys.path.insert(0, str(BENCHMARKS))
-import bench_profiles as B  # noqa: E402
 
 
 def fast_run(folder: Path, wall_per_s: float, t_end: float, seed: int) -> None:

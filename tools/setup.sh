@@ -22,8 +22,15 @@ if [ ! -x "$VENV/bin/python" ] || ! cmp -s "$ROOT/requirements.txt" "$STAMP"; th
         "$PY" -m venv "$VENV"
     fi
     "$VENV/bin/python" -m pip install -q --disable-pip-version-check -r "$ROOT/requirements.txt"
-    # The repo root on the venv's path, so `.venv/bin/python -m analysis` works from any folder.
-    SITE="$("$VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
-    echo "$ROOT" > "$SITE/quinoa_dem_repo.pth"
     cp "$ROOT/requirements.txt" "$STAMP"
+fi
+# The analysis package, installed editable from pyproject.toml, so that
+# `.venv/bin/python -m analysis` works from any folder and sees edits at once.
+# Re-done when pyproject.toml changes (or a venv made by an older set-up lacks it).
+PSTAMP="$VENV/.pyproject.installed"
+if ! cmp -s "$ROOT/pyproject.toml" "$PSTAMP" || ! "$VENV/bin/python" -c 'import analysis' 2>/dev/null; then
+    echo "setup: installing the analysis package (editable)" >&2
+    rm -f "$("$VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/quinoa_dem_repo.pth"
+    "$VENV/bin/python" -m pip install -q --disable-pip-version-check --no-deps -e "$ROOT"
+    cp "$ROOT/pyproject.toml" "$PSTAMP"
 fi
