@@ -91,12 +91,12 @@ import pandas as pd
 from scipy import optimize, stats
 from scipy.stats import qmc
 
-from analysis import fakes
+from analysis import contract, fakes
 from analysis.designs import derive_seeds
 from analysis.errors import InputError
 from analysis.gp import GaussianProcess
 from analysis.paths import FACTORS_CSV, ROOT
-from analysis.tables import jsonable, parse_assignments, parse_list, print_json, read_factors, read_table
+from analysis.tables import jsonable, parse_assignments, parse_list, print_json, read_table
 from analysis.verification import verify_values
 
 # Simulator: design rows (actual parameter columns by name, run_id, seed) ->
@@ -715,10 +715,8 @@ def fake_simulator(name: str) -> Simulator:
 
 
 def driver_profiles() -> list[str]:
-    """Profile names the driver accepts (``yade_scripts/params.py``, read through the driver)."""
-    from analysis import driver  # imported only for the driver backend
-
-    return sorted(driver.params.PROFILES)
+    """Profile names the driver accepts (``yade_scripts/params.py``, through :mod:`analysis.contract`)."""
+    return sorted(contract.PROFILES)
 
 
 def driver_simulator(runs_dir: Path, profile: str | None = None,
@@ -797,7 +795,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Run or resume the calibration and print its result."""
-    factors_table = read_factors(args.factors_csv)
+    factors_table = contract.factors(args.factors_csv)
     settings = make_settings(
         factors_table, args.target, parse_list(args.factors, "--factors"), args.region,
         parse_assignments(args.fixed, "--fixed") if args.fixed else None, args.budget, args.initial,

@@ -36,9 +36,10 @@ import numpy as np
 import pandas as pd
 import pyDOE3
 
+from analysis import contract
 from analysis.errors import InputError
 from analysis.paths import FACTORS_CSV
-from analysis.tables import parse_assignments, parse_floats, parse_list, read_factors
+from analysis.tables import parse_assignments, parse_floats, parse_list
 
 DUMMIES_DEFAULT: tuple[str, ...] = ("J", "K", "L")
 
@@ -366,7 +367,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Build the requested design and write it to ``--out``."""
-    factors = read_factors(args.factors_csv)
+    factors = contract.factors(args.factors_csv)
     if args.kind == "pb":
         symbols = parse_list(args.factors, "--factors") if args.factors else None
         table = plackett_burman(factors, symbols, parse_list(args.dummies, "--dummies"),

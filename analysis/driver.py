@@ -74,13 +74,12 @@ from typing import IO, Any, Callable, Iterable, Iterator
 
 import pandas as pd
 
+from analysis import contract
+from analysis.contract import RESULT_COLUMNS
 from analysis.designs import DUMMIES_DEFAULT
 from analysis.errors import InputError
-from analysis.paths import FACTORS_CSV, REPOSE_SCRIPT, YADE_PYTHON, YADE_SCRIPTS
-from analysis.tables import SYMBOL_RE, numeric_column, read_factors, read_table, require_columns
-
-sys.path.insert(0, str(YADE_SCRIPTS))
-import params  # noqa: E402  (pure Python: the same validation as the per-run command)
+from analysis.paths import FACTORS_CSV, REPOSE_SCRIPT, YADE_PYTHON
+from analysis.tables import SYMBOL_RE, numeric_column, read_table, require_columns
 
 COMMAND_ENV = "QUINOA_REPOSE_COMMAND"
 SUPERSEDED = "_superseded"
@@ -89,9 +88,6 @@ INPUT_JSON = "input.json"
 DRIVER_LOG = "driver.log"
 CHECKPOINT = "checkpoint.yade.gz"
 STRUCTURAL = ("run_id", "replicate", "seed", "step")
-RESULT_COLUMNS = ("stop_reason", "angle_height_deg", "angle_profile_deg", "heap_height_mm",
-                  "grains_generated", "grains_on_chassis", "grains_removed", "simulated_time_s", "steps",
-                  "time_step_s", "wall_time_s", "peak_memory_mb", "profile", "yade_version")
 # A run_id names a folder: no separators, not hidden, not the superseded folder.
 RUN_ID_CHARS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.-")
 EXIT_MEANING = {1: "crash (Python exception, see the log's traceback)", 2: "bad input rejected by the per-run command",
@@ -121,7 +117,7 @@ class RunOptions:
         YADE threads of each run (``OMP_NUM_THREADS``), 1 to ``os.cpu_count()``.
     """
 
-    profile: str = params.DEFAULT_PROFILE
+    profile: str = contract.DEFAULT_PROFILE
     workers: int | None = None
     timeout_s: float | None = None
     scheduler: str | None = None
@@ -195,12 +191,12 @@ def parse_overrides(items: Iterable[str]) -> dict[str, float]:
         key = key.strip()
         if not sep or not key:
             raise InputError(f"--set: {item!r} is not KEY=VALUE (e.g. max_time_s=20)")
-        if key in params.FACTORS or key == "seed":
+        if key in contract.FACTORS or key == "seed":
             raise InputError(f"--set {key}: set by the design table, not for every row")
         if key == "profile":
             raise InputError("--set profile: use --profile")
-        if key not in params.SETTINGS:
-            allowed = ", ".join(k for k in params.SETTINGS if k != "seed")
+        if key not in contract.SETTINGS:
+            allowed = ", ".join(k for k in contract.SETTINGS if k != "seed")
             raise InputError(f"--set {key}: unknown setting; allowed: {allowed}")
         try:
             value = json.loads(text)
@@ -240,7 +236,7 @@ def load_design(
         value rejected by ``params.resolve`` (named by row and run_id).
     """
     table = read_table(path)
-    factors = read_factors(factors_csv)
+    factors = contract.factors(factors_csv)
     symbols, names = list(factors.index), list(factors["name"])
     require_columns(table, ["run_id", "replicate", "seed", *symbols, *names])
     allowed = set(STRUCTURAL) | set(symbols) | set(names) | set(DUMMIES_DEFAULT)
@@ -275,8 +271,8 @@ def load_design(
         raw: dict[str, Any] = {n: float(table[n].iloc[i]) for n in names}
         raw.update(profile=options.profile, seed=seeds[i], **options.overrides)
         try:
-            resolved.append(params.resolve(raw))
-        except params.ParamError as exc:
+            resolved.append(contract.resolve(raw))
+        except contract.ParamError as exc:
             raise InputError(f"{path}: row {i + 1} (run_id {run_ids.iloc[i]}): {exc}") from None
         raws.append(raw)
     return table, raws, resolved
@@ -308,10 +304,10 @@ def folder_state(folder: Path, resolved: dict[str, Any]) -> str:
     result = _read_json(folder / "result.json")
     echo = _read_json(folder / "params.json")
     if result is not None:
-        if not params.same_run(result.get("params"), resolved):
+        if not contract.same_run(result.get("params"), resolved):
             return "stale"
         return "done" if result.get("status") == "ok" else "run"
-    if echo is not None and not params.same_run(echo.get("params"), resolved):
+    if echo is not None and not contract.same_run(echo.get("params"), resolved):
         return "stale"
     if (folder / CHECKPOINT).exists() and echo is None:
         return "stale"  # a checkpoint without its echo: cannot tell whose it is
@@ -376,7 +372,7 @@ def kill_running() -> None:
 def _classify(code: int, folder: Path, resolved: dict[str, Any]) -> tuple[str, str, dict[str, Any] | None]:
     """(status, failure reason, result) of a run that exited with ``code``."""
     result = _read_json(folder / "result.json")
-    if result is not None and not params.same_run(result.get("params"), resolved):
+    if result is not None and not contract.same_run(result.get("params"), resolved):
         result = None
     if code == 0:
         if result is None:
@@ -739,7 +735,7 @@ def summary(result: DesignResult, label: str) -> str:
 
 def add_run_options(parser: argparse.ArgumentParser) -> None:
     """``--profile``, ``--workers``, ``--threads``, ``--timeout``, ``--scheduler``, ``--set`` (shared with the stages)."""
-    parser.add_argument("--profile", default=params.DEFAULT_PROFILE, choices=sorted(params.PROFILES),
+    parser.add_argument("--profile", default=contract.DEFAULT_PROFILE, choices=sorted(contract.PROFILES),
                         help="profile of yade_scripts/params.py (default %(default)s)")
     parser.add_argument("--workers", type=int, help="runs at a time here (default: one per core)")
     parser.add_argument("--threads", type=int, default=1,

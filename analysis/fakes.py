@@ -31,9 +31,8 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
+from analysis import contract
 from analysis.errors import InputError
-from analysis.paths import FACTORS_CSV
-from analysis.tables import read_factors
 
 # Half of the paper's Table 4 effects of the screened-out factors, per coded unit
 # of Table 2 (low/high of factors.csv): small but present, as in the paper.
@@ -50,7 +49,7 @@ _OTHERS_SATURATING: dict[str, float] = {
 @lru_cache(maxsize=1)
 def _table2() -> pd.DataFrame:
     """Table 2's centre and half-range by parameter name, to code the other factors."""
-    return read_factors(FACTORS_CSV).set_index("name")[["centre", "half_range"]]
+    return contract.factors().set_index("name")[["centre", "half_range"]]
 
 
 def _others(params: pd.DataFrame, coef: dict[str, float]) -> np.ndarray:

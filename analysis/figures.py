@@ -25,18 +25,17 @@ import argparse
 from itertools import combinations
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from scipy import stats
 
-matplotlib.use("Agg")  # files only; never a window
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from scipy import stats  # noqa: E402
+from analysis import rsm as rsm_mod
+from analysis import screening
+from analysis.errors import InputError
+from analysis.paths import FACTORS_CSV
+from analysis.tables import numeric_column, parse_list, print_json, read_table
 
-from analysis import rsm as rsm_mod  # noqa: E402
-from analysis import screening  # noqa: E402
-from analysis.errors import InputError  # noqa: E402
-from analysis.paths import FACTORS_CSV  # noqa: E402
-from analysis.tables import numeric_column, parse_list, print_json, read_table  # noqa: E402
+plt.switch_backend("Agg")  # files only; never a window (pyplot picks its backend lazily)
 
 
 def save_figure(fig: plt.Figure, path: Path) -> Path:

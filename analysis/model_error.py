@@ -59,11 +59,11 @@ import pandas as pd
 import statsmodels.formula.api as smf
 from scipy import stats
 
-from analysis import designs, driver, extension
+from analysis import contract, designs, driver, extension
 from analysis.errors import InputError
 from analysis.measured import load_measured, lookup
-from analysis.paths import FACTORS_CSV, MEASURED_CSV, RESULTS
-from analysis.tables import jsonable, read_factors, read_table, require_columns
+from analysis.paths import MEASURED_CSV, RESULTS
+from analysis.tables import jsonable, read_table, require_columns
 
 VARIANTS = ("measured", "extended", "shape_only", "inputs_only")
 HEAPS = ("full", "reduced")
@@ -91,7 +91,7 @@ def variant_folder(results: Path, variant: str, heap: str = "full") -> Path:
 def measured_factors(measured_csv: Path = MEASURED_CSV) -> dict[str, float]:
     """The eight inputs A-H from the measurements (Poisson's ratios at Table 2's middle)."""
     m = load_measured(measured_csv)
-    factors = read_factors(FACTORS_CSV)
+    factors = contract.factors()
     out = {row["name"]: float(row["centre"]) for _, row in factors.iterrows()}
     out.update({name: lookup(m, q, pair) for name, (q, pair) in MEASURED_INPUTS.items()})
     return out
@@ -112,7 +112,7 @@ def variant_inputs(variant: str, results: Path, measured_csv: Path = MEASURED_CS
     for key in ("settings", "factors", "source"):
         if key not in ext:
             raise InputError(f"{path}: missing key {key!r}")
-    factors = read_factors(FACTORS_CSV)
+    factors = contract.factors()
     missing = [n for n in factors["name"] if n not in ext["factors"]]
     if missing:
         raise InputError(f"{path}: factors lack {', '.join(missing)}")
@@ -126,7 +126,7 @@ def variant_inputs(variant: str, results: Path, measured_csv: Path = MEASURED_CS
 
 def design(point: dict[str, float], seeds: int) -> pd.DataFrame:
     """K repeats at one point (every factor set), each its own seed."""
-    factors = read_factors(FACTORS_CSV)
+    factors = contract.factors()
     by_symbol = {sym: point[row["name"]] for sym, row in factors.iterrows()}
     return designs.verification(factors, by_symbol, n_repeats=seeds, base_seed=BASE_SEED)
 
@@ -135,7 +135,7 @@ def run_variant(variant: str, args: argparse.Namespace) -> int:
     """Run (or resume) one variant; 0 when every run finished."""
     point, settings, source = variant_inputs(variant, args.results, args.measured)
     if args.heap == "reduced":
-        settings = {**settings, **driver.params.REDUCED_HEAP}
+        settings = {**settings, **contract.REDUCED_HEAP}
     options = driver.run_options(args)  # before anything is written: a bad option changes nothing
     options = dataclasses.replace(options, overrides={**settings, **options.overrides})
     out = variant_folder(args.results, variant, args.heap)
@@ -339,7 +339,7 @@ def summarize(results: Path, target: float, measured: pd.DataFrame | None = None
                            **compare(results, "full", target)}
     reduced = compare(results, "reduced", None)
     if reduced["variants"]:
-        out["reduced"] = {"settings": driver.params.REDUCED_HEAP, **reduced}
+        out["reduced"] = {"settings": contract.REDUCED_HEAP, **reduced}
     return out
 
 

@@ -56,11 +56,11 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from analysis import calibrate, designs, fakes, rsm, screening
+from analysis import calibrate, contract, designs, fakes, rsm, screening
 from analysis.stages import bbd as bbd_stage, pb as pb_stage, steepest as steepest_stage
 from analysis.errors import InputError
 from analysis.paths import RESULTS
-from analysis.tables import jsonable, read_factors
+from analysis.tables import jsonable
 from analysis.verification import verify_values
 
 TARGET = 28.14
@@ -184,7 +184,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fakes", default=",".join(fakes.FAKES), help="fakes to use (default %(default)s)")
     parser.add_argument("--out", type=Path, default=OUT_DEFAULT, help="folder of the JSON and Markdown outputs")
     args = parser.parse_args(argv)
-    factors = read_factors()
+    factors = contract.factors()
     names = [n.strip() for n in args.fakes.split(",")]
     for n in names:
         fakes.get_fake(n)

@@ -25,14 +25,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
-from analysis.paths import REPOSE_SCRIPT, YADE_PYTHON, YADE_SCRIPTS
+from analysis import contract
+from analysis.paths import REPOSE_SCRIPT, YADE_PYTHON
 
 VARIANTS = {  # name: (targetInterv, verletDist / member radius, funnel bands)
     "yade_default": (100, 0.25, 1),
@@ -46,16 +46,14 @@ VARIANTS = {  # name: (targetInterv, verletDist / member radius, funnel bands)
     "verlet_0.3r": (-1, 0.30, 4),
     "verlet_0.5r": (-1, 0.50, 4),
 }
-PAPER_POINT = {"poisson_quinoa": 0.25, "poisson_pla": 0.36, "restitution_qq": 0.38, "restitution_qp": 0.5,
-               "mu_s_qq": 0.26, "mu_s_qp": 0.38, "mu_r_qq": 0.08, "mu_r_qp": 0.11}
+PAPER_POINT = contract.PAPER_OPTIMUM
 
-# Runs under YADE's python: argv = checkpoint, steps, repeats, scripts dir, variants as JSON.
+# Runs under YADE's python: argv = checkpoint, steps, repeats, variants as JSON.
 # Variants interleave (A B C A B C ...) in one process, so that load from other work on
 # the machine falls on all of them alike.
 WORKER = r"""
 import sys, time, math, json
-sys.path.insert(0, sys.argv[4])
-import quinoa as Q
+import quinoa as Q  # yade_scripts/ is on PYTHONPATH (contract.yade_env)
 from yade import O
 from yade.wrapper import InsertionSortCollider, Facet
 import __main__
@@ -65,7 +63,7 @@ class NoStages:  # the run's PyRunners call run.*: the physics alone is timed
         return lambda *a: None
 
 __main__.run = NoStages()
-variants = json.loads(sys.argv[5])
+variants = json.loads(sys.argv[4])
 steps, repeats = int(sys.argv[2]), int(sys.argv[3])
 out = {name: [] for name in variants}
 for _ in range(repeats):
@@ -114,9 +112,9 @@ def make_state(work: Path, t_state: float) -> Path:
 def time_variants(ckpt: Path, steps: int, repeats: int,
                   variants: dict[str, tuple[int, float, int]]) -> dict[str, list[list[float]]]:
     """Per variant: [wall ms per step, steps per collider run, candidate pairs, real, CPU ms per step] per repeat."""
-    cp = subprocess.run([str(YADE_PYTHON), "-c", WORKER, str(ckpt), str(steps), str(repeats), str(YADE_SCRIPTS),
+    cp = subprocess.run([str(YADE_PYTHON), "-c", WORKER, str(ckpt), str(steps), str(repeats),
                          json.dumps(variants)], capture_output=True, text=True,
-                        env=dict(os.environ, OMP_NUM_THREADS="1"))  # one thread: CPU time = the step's cost
+                        env=contract.yade_env(threads=1))  # one thread: CPU time = the step's cost
     line = [s for s in cp.stdout.splitlines() if s.startswith("RESULT ")]
     if not line:
         raise SystemExit(f"timing failed: {cp.stderr[-2000:]}")

@@ -32,13 +32,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from analysis import contract
 from analysis.paths import REPOSE_SCRIPT, YADE_PYTHON
 
-FACTOR_KEYS = ("poisson_quinoa", "poisson_pla", "restitution_qq", "restitution_qp",
-               "mu_s_qq", "mu_s_qp", "mu_r_qq", "mu_r_qp")
+FACTOR_KEYS = contract.FACTOR_NAMES
 # The paper's calibrated point (Table 2 middle levels elsewhere): where results/paper_full runs.
-PAPER_POINT = {"poisson_quinoa": 0.25, "poisson_pla": 0.36, "restitution_qq": 0.38, "restitution_qp": 0.5,
-               "mu_s_qq": 0.26, "mu_s_qp": 0.38, "mu_r_qq": 0.08, "mu_r_qp": 0.11}
+PAPER_POINT = contract.PAPER_OPTIMUM
 LOG_LINE = re.compile(r"t = (?P<t>[0-9.]+) s\s+step (?P<step>\d+)\s+wall (?P<wall>[0-9.]+) s")
 FIGURES = ("wall_time_s", "steps_per_s", "simulated_time_s", "grains_generated", "grains_on_chassis",
            "peak_memory_mb", "angle_height_deg")
@@ -144,10 +143,8 @@ def compare(fast: list[dict[str, Any]], paper_folder: Path) -> dict[str, Any]:
 def run_both(k: int, span: float, out: Path) -> tuple[list[Path], Path]:
     """K fast runs (driver) and one shortened paper run at the paper point, in this session."""
     from analysis import designs, driver
-    from analysis.paths import FACTORS_CSV
-    from analysis.tables import read_factors
-
-    factors = read_factors(FACTORS_CSV)
+    
+    factors = contract.factors()
     table = designs.verification(factors, {"E": 0.26, "F": 0.38, "G": 0.08}, n_repeats=k, base_seed=1)
     (out / "fast").mkdir(parents=True, exist_ok=True)
     table.to_csv(out / "fast" / "design.csv", index=False)

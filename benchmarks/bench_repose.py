@@ -31,10 +31,10 @@ import sys
 import time
 from pathlib import Path
 
+from analysis import contract
 from analysis.paths import REPOSE_SCRIPT, YADE_PYTHON
 
-MIDDLE = {"poisson_quinoa": 0.25, "poisson_pla": 0.36, "restitution_qq": 0.38, "restitution_qp": 0.50,
-          "mu_s_qq": 0.47, "mu_s_qp": 0.49, "mu_r_qq": 0.12, "mu_r_qp": 0.11}
+MIDDLE = contract.middle_levels()  # Table 2's middle levels
 
 
 def parse_set(items: list[str]) -> dict:

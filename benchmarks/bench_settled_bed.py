@@ -138,23 +138,32 @@ class Case:
     skin: float = 0.2
 
 
-def study_params(case: Case) -> dict[str, Any]:
+def worker_env() -> dict[str, str]:
+    """The environment of a worker: one thread, and ``yade_scripts/`` on its module path.
+
+    The worker runs this file under Debian's python3 (where the analysis package is not
+    installed) and imports ``params`` and ``quinoa`` by name, as the YADE scripts do.
+    """
+    return dict(os.environ, OMP_NUM_THREADS="1", PYTHONPATH=str(YADE_SCRIPTS))
+
+
+def study_params(case: Case, middle: dict[str, float]) -> dict[str, Any]:
     """The raw parameter mapping handed to ``params.resolve`` (profile ``paper``).
 
     Parameters
     ----------
     case : Case
         The benchmark case.
+    middle : dict
+        ``params.TABLE2_MIDDLE`` (the worker imports ``params`` by name, the venv side
+        reaches it through ``analysis.contract``).
 
     Returns
     -------
     dict
         Table-2 middle factors, the two moduli, grain count, seed and chassis diameter.
     """
-    sys.path.insert(0, str(YADE_SCRIPTS))
-    import params  # noqa: E402  (pure Python)
-
-    return dict(params.TABLE2_MIDDLE, profile="paper", young_quinoa=case.young_quinoa,
+    return dict(middle, profile="paper", young_quinoa=case.young_quinoa,
                 young_pla=case.young_pla, n_grains=case.grains, seed=case.seed,
                 chassis_diameter=case.diameter)
 
@@ -250,15 +259,14 @@ def yade_worker(case: Case, cache: Path | None, timing: bool, out: Path) -> int:
     import __main__
     import hashlib
 
-    sys.path.insert(0, str(YADE_SCRIPTS))
     import numpy as np
-    import params
+    import params  # the worker runs with PYTHONPATH=yade_scripts (see worker_env)
     import quinoa as Q
     from yade import utils
     from yade.wrapper import PyRunner
 
     O = Q.O
-    raw = study_params(case)
+    raw = study_params(case, params.TABLE2_MIDDLE)
     p = params.resolve(raw)
     geo = geometry(case, p)
     O.reset()
@@ -442,11 +450,10 @@ def yade_worker(case: Case, cache: Path | None, timing: bool, out: Path) -> int:
 
 def template_worker(case: Case, out: Path) -> int:
     """Write ``quinoa.grain_template`` and the grain mass of the study's model to ``out`` (JSON)."""
-    sys.path.insert(0, str(YADE_SCRIPTS))
-    import params
+    import params  # the worker runs with PYTHONPATH=yade_scripts (see worker_env)
     import quinoa as Q
 
-    p = params.resolve(study_params(case))
+    p = params.resolve(study_params(case, params.TABLE2_MIDDLE))
     template = Q.grain_template(p["grain_length"], p["grain_width"], p["grain_thickness"])
     mass = Q.template_volume(template) * p["density_quinoa"]
     out.write_text(json.dumps({"template": [[list(c), r] for c, r in template], "grain_mass": mass}))
@@ -464,8 +471,7 @@ def yade_template(case: Case, workdir: Path) -> dict[str, Any]:
     out = workdir / "template.json"
     cmd = [str(YADE_PYTHON), str(Path(__file__).resolve()), "--worker", "template", "--worker-out", str(out),
            "--case-json", json.dumps(asdict(case))]
-    cp = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"),
-                        cwd=workdir)
+    cp = subprocess.run(cmd, capture_output=True, text=True, env=worker_env(), cwd=workdir)
     if cp.returncode != 0 or not out.exists():
         return {"error": f"could not read quinoa.grain_template through {YADE_PYTHON}: "
                          f"{(cp.stdout + cp.stderr)[-800:]}"}
@@ -502,7 +508,7 @@ def run_yade(case: Case, cache: Path | None, timing: bool, workdir: Path) -> dic
         cmd += ["--cache", str(cache)]
     if not timing:
         cmd.append("--no-timing")
-    env = dict(os.environ, OMP_NUM_THREADS="1")
+    env = worker_env()
     t = time.perf_counter()
     with open(workdir / "yade.log", "w") as log:
         cp = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, cwd=workdir)
@@ -751,10 +757,9 @@ def run_liggghts(case: Case, exe: str | None, workdir: Path) -> dict[str, Any]:
     if exe is None:
         return {"code": "liggghts", "skipped": "no LIGGGHTS executable found (e.g. Debian: apt-get install "
                                                "liggghts; a benchmark tool only, never a project dependency)"}
-    sys.path.insert(0, str(YADE_SCRIPTS))
-    import params  # pure Python
+    from analysis.contract import params  # the venv side: analysis is installed there
 
-    p = params.resolve(study_params(case))
+    p = params.resolve(study_params(case, params.TABLE2_MIDDLE))
     geo = geometry(case, p)
     tpl = yade_template(case, workdir)
     if "error" in tpl:

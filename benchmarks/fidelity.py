@@ -44,11 +44,10 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from analysis import designs, driver
-from analysis.paths import FACTORS_CSV, RESULTS
-from analysis.tables import read_factors
+from analysis import contract, designs, driver
+from analysis.paths import RESULTS
 
-REDUCED = driver.params.REDUCED_HEAP
+REDUCED = contract.REDUCED_HEAP
 # E, F, G [1] of each point; the paper's calibrated point is that of results/paper_full.
 POINTS = {"low": (0.24, 0.32, 0.05), "middle": (0.47, 0.49, 0.12), "high": (0.70, 0.66, 0.19),
           "paper": (0.26, 0.38, 0.08)}
@@ -96,7 +95,7 @@ STUDIES: dict[str, Study] = {
 
 def point_table(points: tuple[str, ...], seeds: int) -> pd.DataFrame:
     """Design rows: each point ``seeds`` times, the same seeds at every point and group."""
-    factors = read_factors(FACTORS_CSV)
+    factors = contract.factors()
     parts = []
     for name in points:
         point = dict(zip("EFG", POINTS[name]))

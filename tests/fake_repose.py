@@ -38,9 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "yade_scripts"))
-import params as P  # noqa: E402
+from analysis.contract import params as P
+from analysis.paths import FACTORS_CSV
 
 CHECKPOINT = "checkpoint.yade.gz"
 NOISE_SD = 0.2  # deg
@@ -49,7 +48,7 @@ PLANTED = {"intercept": 30.0, "E": 5.0, "G": 4.0, "D": -2.5, "E:G": 1.0}
 
 def coding() -> dict[str, tuple[str, float, float]]:
     """Symbol -> (parameter, centre, half-range) from ``doe_tables/factors.csv``."""
-    with open(ROOT / "doe_tables" / "factors.csv", newline="") as fh:
+    with open(FACTORS_CSV, newline="") as fh:
         return {r["symbol"]: (r["name"], (float(r["low"]) + float(r["high"])) / 2,
                               (float(r["high"]) - float(r["low"])) / 2) for r in csv.DictReader(fh)}
 

@@ -8,7 +8,6 @@ LIGGGHTS executable is skipped with a message instead of failing.
 """
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 import subprocess
@@ -17,19 +16,10 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-SCRIPT = ROOT / "benchmarks" / "bench_settled_bed.py"
+from analysis.contract import params
+from benchmarks import bench_settled_bed as B
 
-
-def load():
-    spec = importlib.util.spec_from_file_location("bench_settled_bed", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod  # dataclasses look their module up
-    spec.loader.exec_module(mod)
-    return mod
-
-
-B = load()
+SCRIPT = Path(B.__file__)
 
 # LIGGGHTS 3.8.0 (Debian bookworm) output of one timed run, shortened.
 LOG = """BENCH_INSERTED 1800
@@ -77,10 +67,7 @@ def test_lattice_fits_cylinder_without_overlap(grains):
 
 
 def B_params(case):
-    sys.path.insert(0, str(ROOT / "yade_scripts"))
-    import params
-
-    return params.resolve(B.study_params(case))
+    return params.resolve(B.study_params(case, params.TABLE2_MIDDLE))
 
 
 def test_liggghts_input_carries_study_coefficients():

@@ -17,7 +17,8 @@ from typing import Callable
 
 import pytest
 
-from analysis.paths import YADE_PYTHON, YADE_SCRIPTS
+from analysis import contract
+from analysis.paths import YADE_PYTHON
 from tests.yaderun import run_script
 
 pytestmark = pytest.mark.yade
@@ -169,12 +170,13 @@ def test_rim_shape_alone_sets_the_rolling_onset_at_zero_rolling_friction(bench, 
 
 
 def test_n_sphere_grain_keeps_the_grain_extents_and_six_is_the_papers() -> None:
-    code = ("import sys, json; sys.path.insert(0, %r); import quinoa as Q\n"
+    code = ("import json; import quinoa as Q\n"
             "out = {n: [Q.template_extents(Q.grain_template(1.8e-3, 1.7e-3, 1.1e-3, n)),"
             " Q.grain_template(1.8e-3, 1.7e-3, 1.1e-3, n)] for n in (6, 8, 12, 24, 64)}\n"
             "try:\n    Q.grain_template(1.8e-3, 1.7e-3, 1.1e-3, 7)\nexcept ValueError:\n    out['odd'] = 'refused'\n"
-            "print(json.dumps(out))" % str(YADE_SCRIPTS))
-    cp = subprocess.run([str(YADE_PYTHON), "-c", code], capture_output=True, text=True, timeout=300)
+            "print(json.dumps(out))")
+    cp = subprocess.run([str(YADE_PYTHON), "-c", code], capture_output=True, text=True, timeout=300,
+                        env=contract.yade_env())
     assert cp.returncode == 0, cp.stderr[-2000:]
     out = json.loads(cp.stdout.strip().splitlines()[-1])
     assert out.pop("odd") == "refused"

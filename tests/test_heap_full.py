@@ -6,18 +6,14 @@ angle is measured on real runs by ``benchmarks/fidelity.py`` (study ``full_heap`
 """
 from __future__ import annotations
 
-import sys
 from types import SimpleNamespace
 
 import pytest
 
-from analysis.paths import YADE_SCRIPTS
+from analysis.contract import params as P, yade_module
+from tests.yaderun import MIDDLE
 
-sys.path.insert(0, str(YADE_SCRIPTS))
-import params as P  # noqa: E402
-import repose  # noqa: E402
-
-from tests.yaderun import MIDDLE  # noqa: E402
+repose = yade_module("repose")
 
 DT = 0.005  # housekeeping period [s]
 

@@ -2,15 +2,13 @@
 from __future__ import annotations
 
 import math
-import sys
 
 import numpy as np
 import pytest
 
-from analysis.paths import YADE_SCRIPTS
+from analysis.contract import yade_module
 
-sys.path.insert(0, str(YADE_SCRIPTS))
-import heapmeasure as H  # noqa: E402
+H = yade_module("heapmeasure")
 
 D, L = 0.05, 1.8e-3
 

@@ -1,16 +1,11 @@
 """Validation of the simulation's parameter files (pure Python: no YADE needed)."""
 from __future__ import annotations
 
-import sys
 
 import pytest
 
-from analysis.paths import YADE_SCRIPTS
-
-sys.path.insert(0, str(YADE_SCRIPTS))
-import params as P  # noqa: E402
-
-from tests.yaderun import MIDDLE  # noqa: E402
+from analysis.contract import params as P
+from tests.yaderun import MIDDLE
 
 
 def test_factors_only_resolves_to_paper_profile() -> None:

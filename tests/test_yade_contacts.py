@@ -11,7 +11,8 @@ import subprocess
 
 import pytest
 
-from analysis.paths import YADE_PYTHON, YADE_SCRIPTS
+from analysis import contract
+from analysis.paths import YADE_PYTHON
 from tests.yaderun import check
 
 pytestmark = pytest.mark.yade
@@ -72,8 +73,9 @@ def test_each_pair_gets_its_own_coefficients() -> None:
 
 
 def yade_json(code: str):
-    """Run ``code`` under YADE's python (argv[1]: yade_scripts/) and return its last line's JSON."""
-    cp = subprocess.run([str(YADE_PYTHON), "-c", code, str(YADE_SCRIPTS)], capture_output=True, text=True, timeout=300)
+    """Run ``code`` under YADE's python (yade_scripts/ on its module path) and return its last line's JSON."""
+    cp = subprocess.run([str(YADE_PYTHON), "-c", code], capture_output=True, text=True, timeout=300,
+                        env=contract.yade_env())
     assert cp.returncode == 0, cp.stderr[-2000:]
     return json.loads(cp.stdout.strip().splitlines()[-1])
 
@@ -84,7 +86,7 @@ def test_rolling_springs_from_other_moduli_equal_those_of_the_stiff_grains() -> 
     # 390 MPa rolling moduli has the 390 MPa grain's springs, and its own are softer
     # by (E*_2 / E*_390)^(2/3) (Hertz k_n at a fixed load).
     code = (
-        "import sys, json; sys.path.insert(0, sys.argv[1]); import params as P, quinoa as Q\n"
+        "import json; import params as P, quinoa as Q\n"
         "m = dict(P.TABLE2_MIDDLE)\n"
         "k = lambda **o: (lambda M: (M.kr_qq, M.kr_qp))(Q.Model(P.resolve(dict(m, **o))))\n"
         "print(json.dumps([k(), k(young_quinoa=2e6, young_pla=12e6),\n"
@@ -100,7 +102,7 @@ def test_pla_contact_without_rolling_friction_keeps_no_moment_of_its_first_steps
     # mu_r_qq 1.5 r |Fn|.  At mu_r_qp = 0 the fix must clear it: YADE applies no cap of 0 and
     # k_r = 0 freezes the moment, a constant torque (without the reset: -15 % of v0 in 10 ms).
     code = (
-        "import sys, json; sys.path.insert(0, sys.argv[1]); import params as P, quinoa as Q\n"
+        "import json; import params as P, quinoa as Q\n"
         "from yade import Vector3\n"
         "from yade.wrapper import PyRunner\n"
         "m = Q.Model(P.resolve(dict(P.TABLE2_MIDDLE, profile='paper', mu_r_qp=0.0)))\n"

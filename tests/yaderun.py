@@ -5,10 +5,10 @@ import json
 import subprocess
 from pathlib import Path
 
+from analysis import contract
 from analysis.paths import YADE_PYTHON, YADE_SCRIPTS
 
-MIDDLE = {"poisson_quinoa": 0.25, "poisson_pla": 0.36, "restitution_qq": 0.38, "restitution_qp": 0.50,
-          "mu_s_qq": 0.47, "mu_s_qp": 0.49, "mu_r_qq": 0.12, "mu_r_qp": 0.11}
+MIDDLE = contract.middle_levels()  # Table 2's middle levels (doe_tables/factors.csv)
 
 
 def run_script(name: str, *args: str, timeout: float = 900) -> subprocess.CompletedProcess:

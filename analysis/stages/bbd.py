@@ -23,13 +23,12 @@ import argparse
 import numpy as np
 import pandas as pd
 
-from analysis import figures, rsm
+from analysis import contract, figures, rsm
 from analysis.designs import box_behnken
-from analysis.driver import params
 from analysis.errors import InputError
 from analysis.stages.common import (RESPONSE, add_common, announce, decision, read_csv, read_json,
                                     run_stage_design, stage_dir, target_of, write_json)
-from analysis.tables import parse_assignments, read_factors
+from analysis.tables import parse_assignments
 
 
 def levels(steepest: dict, path: pd.DataFrame, automatic: bool) -> tuple[list[str], np.ndarray, np.ndarray, dict]:
@@ -60,7 +59,7 @@ def levels(steepest: dict, path: pd.DataFrame, automatic: bool) -> tuple[list[st
     for i, name in enumerate(steepest["parameters"]):
         # A neighbour beyond the parameter's allowed range (e.g. a friction below 0 next to an
         # end step): keep the design centred on the best step, half-way to the bound.
-        spec = params.FACTORS[name]
+        spec = contract.FACTORS[name]
         room = min(centre[i] - spec.lo, spec.hi - centre[i])
         if half[i] >= room:
             narrowed.append(f"{symbols[i]} to +-{room / 2:.4g} (one step, {half[i]:.4g}, would leave its allowed "
@@ -144,7 +143,7 @@ def main(args: argparse.Namespace) -> int:
     automatic = read_json(steep_dir / "decisions.json", "steepest")["best_step"]["automatic"]
     symbols, low, high, lev = levels(steepest, read_csv(steep_dir / "design.csv", "steepest"), automatic)
     announce("bbd", "levels", lev)
-    factors = read_factors()
+    factors = contract.factors()
     table = box_behnken(factors, symbols, low, high, args.centre, args.base_seed)
     responses = run_stage_design("bbd", table, args)
     analysis = rsm.analyse(responses, RESPONSE, symbols, args.reduce_alpha, target, reference, factors)

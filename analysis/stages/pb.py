@@ -17,12 +17,12 @@ from __future__ import annotations
 
 import argparse
 
-from analysis import figures, screening
+from analysis import contract, figures, screening
 from analysis.designs import DUMMIES_DEFAULT, plackett_burman
 from analysis.errors import InputError
 from analysis.stages.common import (RESPONSE, add_common, announce, decision, run_stage_design, stage_dir,
                                     write_json, write_text)
-from analysis.tables import parse_list, read_factors
+from analysis.tables import parse_list
 
 MIN_FACTORS = 3  # a Box-Behnken design needs at least 3 factors
 
@@ -85,7 +85,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Run and screen the PB design; decide the significant factors."""
-    factors = read_factors()
+    factors = contract.factors()
     symbols = parse_list(args.factors, "--factors") if args.factors else list(factors.index)
     dummies = parse_list(args.dummies, "--dummies")
     override = parse_list(args.significant, "--significant") if args.significant else None

@@ -41,36 +41,12 @@ from typing import Any, Sequence
 import numpy as np
 import pandas as pd
 
+from analysis import contract
 from analysis.measured import load_measured, lookup
 from analysis.paths import BENCHMARKS, ROOT
 from analysis.stages.common import RESPONSE, STAGES, add_common, measured_angle, stage_dir, write_text
-from analysis.tables import read_factors
 
-# The paper's results (source in each comment).
-PAPER: dict[str, Any] = {
-    "significant": ["E", "F", "G"],  # Table 4 and the text after it
-    # Table 4: effects [deg] and contributions [%] (C's effect as printed; its SS gives -1.655)
-    "effect": {"A": -0.14, "B": 0.48, "C": -1.62, "D": -1.80, "E": 10.79, "F": 3.62, "G": 9.21, "H": 2.19},
-    "contribution_pct": {"A": 0.01, "B": 0.10, "C": 1.16, "D": 1.38, "E": 49.14, "F": 5.53, "G": 35.82, "H": 2.03},
-    "best_step": 2,  # Table 5: E 0.3, F 0.38, G 0.07, relative error 2.07 %
-    "best_step_point": {"E": 0.30, "F": 0.38, "G": 0.07},
-    "bbd_levels": {"E": (0.20, 0.40), "F": (0.31, 0.45), "G": (0.04, 0.10)},  # Table 6: steps 1 and 3
-    "reduced_terms": ["E", "F", "G", "E:F", "E:G", "E^2", "F^2"],  # Table 8
-    "reduced_fit": {"r2": 0.994, "r2_adj": 0.987, "r2_pred": 0.955, "cv_pct": 1.39, "adeq_precision": 41.084,
-                    "lack_of_fit_p": 0.1347},  # Table 8
-    # Eq. (5), actual units
-    "equation": "θ = −14.25 + 37.88E + 133.56F + 7.25G + 72.50EF + 175.83EG − 66.69E² − 173.86F²",
-    "optimum": {"E": 0.26, "F": 0.38, "G": 0.08},  # abstract, conclusions
-    "middle": {"A": 0.25, "B": 0.36, "C": 0.38, "D": 0.50, "H": 0.11},  # the text after Table 4
-    "verification": [28.55, 28.05, 28.37],  # text after Fig. 6: mean 28.32, "average error 0.86 %"
-    "mean_relative_error_pct": 0.86,
-}
-# Which measured coefficient each factor corresponds to (quantity, pair in measured.csv).
-MEASURED_OF: dict[str, tuple[str, str]] = {
-    "C": ("restitution", "quinoa-quinoa"), "D": ("restitution", "quinoa-PLA"),
-    "E": ("static_friction", "quinoa-quinoa"), "F": ("static_friction", "quinoa-PLA"),
-    "G": ("rolling_friction", "quinoa-quinoa"), "H": ("rolling_friction", "quinoa-PLA"),
-}
+PAPER, MEASURED_OF = contract.PAPER, contract.MEASURED_OF  # the paper's reference values
 
 
 def md_table(df: pd.DataFrame, digits: int = 4) -> str:
@@ -974,7 +950,7 @@ def model_error_section(results: Path) -> list[str]:
 
 def build_report(results: Path) -> str:
     """The whole report as markdown."""
-    factors = read_factors()
+    factors = contract.factors()
     study = load_study(results)
     steepest = study["steepest"]["analysis"]
     target = steepest["target"] if steepest else measured_angle()

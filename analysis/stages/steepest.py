@@ -25,12 +25,12 @@ import argparse
 import numpy as np
 import pandas as pd
 
-from analysis import figures
+from analysis import contract, figures
 from analysis.designs import steepest_ascent
 from analysis.errors import InputError
 from analysis.stages.common import (RESPONSE, StageFailed, add_common, announce, decision, ok_rows, read_json,
                                     run_stage_design, stage_dir, target_of, write_json)
-from analysis.tables import parse_assignments, read_factors
+from analysis.tables import parse_assignments
 
 
 def path_ends(factors: pd.DataFrame, symbols: list[str], effects: dict, start_over: dict[str, float],
@@ -107,7 +107,7 @@ def main(args: argparse.Namespace) -> int:
     pb = stage_dir(args.results, "pb")
     symbols = read_json(pb / "decisions.json", "pb")["significant"]["value"]
     effects = read_json(pb / "screening.json", "pb")["effects"]
-    factors = read_factors()
+    factors = contract.factors()
     if args.steps < 2:
         raise InputError("--steps: a path needs at least 2 steps")
     start, end, path = path_ends(factors, symbols, effects,

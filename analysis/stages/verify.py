@@ -20,14 +20,13 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")  # files only
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from analysis import figures, verification  # noqa: E402
-from analysis.designs import verification as verification_design  # noqa: E402
-from analysis.stages.common import (RESPONSE, add_common, read_json, run_stage_design, stage_dir,  # noqa: E402
+from analysis import contract, figures, verification
+from analysis.designs import verification as verification_design
+from analysis.stages.common import (RESPONSE, add_common, read_json, run_stage_design, stage_dir,
                                     target_of, write_json)
-from analysis.tables import read_factors  # noqa: E402
 
 
 def predicted_vs_simulated(angles: np.ndarray, run_ids: list[str], predicted: float, interval: list[float],
@@ -79,7 +78,7 @@ def main(args: argparse.Namespace) -> int:
     """Run the repeats and compare them with the target."""
     target = target_of(args)
     optimum = read_json(stage_dir(args.results, "bbd") / "decisions.json", "bbd")["optimum"]
-    table = verification_design(read_factors(), optimum["value"], args.repeats, args.base_seed)
+    table = verification_design(contract.factors(), optimum["value"], args.repeats, args.base_seed)
     responses = run_stage_design("verify", table, args)
     result = verification.verify(responses, RESPONSE, target, args.alpha)
     result.update(point=optimum["value"], predicted=optimum["predicted"],
