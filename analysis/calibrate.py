@@ -8,7 +8,7 @@ Method
     1. *Initial design*: ``--initial`` runs (default max(k + 2, 2k): 6 for the three
        factors) on a Latin hypercube of the region, optimised for space filling.
     2. *Sequential runs*, one at a time: a Gaussian process with a linear trend and a
-       noise term (``analysis.gp``; its hyperparameters integrated over a grid) is
+       noise term (``analysis.stats.gp``; its hyperparameters integrated over a grid) is
        fitted to every run so far, and the next run goes to the *chosen point* — the
        point of the region where the predicted mean angle equals the target, closest
        (coded units) to the region's centre, the rule ``rsm`` uses. Running there
@@ -18,7 +18,7 @@ Method
        point, fixed before they run. The calibration has *reached* the target when
        the mean of the verification angles is within ``--tolerance-pct`` (1 %) of
        it: 100·|ȳ − T|/T ≤ 1. The paper's "average error" (mean of the per-run
-       errors) and the t-test of ``analysis.verification`` are reported too.
+       errors) and the t-test of ``analysis.stats.verification`` are reported too.
     4. *Consistent set*, from the surrogate refitted to all runs: the parameter
        combinations x of the region whose interval for the seed-averaged angle,
        widened by the measurement's sd, contains the target:
@@ -46,13 +46,13 @@ Region and fixed factors
 Output folder (resumable)
     ``settings.json``      the options; a rerun with other options is refused.
     ``batch_NN.csv``       each batch's design table, written *before* it runs, in the
-                           layout of ``analysis.designs`` (``run_id`` ``cal_NN``; coded
+                           layout of ``analysis.stats.designs`` (``run_id`` ``cal_NN``; coded
                            columns by symbol — calibrated factors coded on the region,
                            the others on Table 2 —; actual columns by parameter name for
                            all factors; ``batch``, ``phase`` (initial, sequential,
                            verify), ``predicted_deg`` and ``predicted_sd_deg`` (the
                            surrogate's mean and latent sd at proposal time); ``replicate``;
-                           ``seed``, from ``--seed`` via ``analysis.designs.derive_seeds``).
+                           ``seed``, from ``--seed`` via ``analysis.stats.designs.derive_seeds``).
     ``responses.csv``      every run done: the design rows with ``status`` and
                            ``angle_height_deg`` (degrees), rewritten atomically after
                            each batch.
@@ -92,12 +92,12 @@ from scipy import optimize, stats
 from scipy.stats import qmc
 
 from analysis import contract, fakes
-from analysis.designs import derive_seeds
+from analysis.stats.designs import derive_seeds
 from analysis.errors import InputError
-from analysis.gp import GaussianProcess
+from analysis.stats.gp import GaussianProcess
 from analysis.paths import FACTORS_CSV, ROOT
 from analysis.tables import jsonable, parse_assignments, parse_list, print_json, read_table
-from analysis.verification import verify_values
+from analysis.stats.verification import verify_values
 
 # Simulator: design rows (actual parameter columns by name, run_id, seed) ->
 # run_id, status ("ok"/"failed") and angle_height_deg (degrees), one row per run.
@@ -328,7 +328,7 @@ def design_table(
     previous: pd.DataFrame,
     predicted: tuple[float, float] | None = None,
 ) -> pd.DataFrame:
-    """A batch's design table in the layout of ``analysis.designs`` (module docstring).
+    """A batch's design table in the layout of ``analysis.stats.designs`` (module docstring).
 
     Parameters
     ----------
@@ -618,7 +618,7 @@ def report(settings: Settings, runs: pd.DataFrame, factors_table: pd.DataFrame,
         factor), ``predicted_deg``, ``predicted_sd_deg``, ``interval_mean_deg`` and
         ``interval_new_run_deg`` (``level`` coverage; from the surrogate refitted to all
         runs), ``noise_sd_deg``, ``n_simulations``, ``n_initial``, ``n_sequential``,
-        ``n_verify``, ``verification`` (see :func:`analysis.verification.verify_values`,
+        ``n_verify``, ``verification`` (see :func:`analysis.stats.verification.verify_values`,
         plus ``run_ids`` and ``angles_deg``), ``reached`` and ``rule``,
         ``consistent_set`` (``criterion``, ``share_of_region``, ``extent`` {symbol:
         [min, max]}, ``sample`` and ``sample_table``), ``history`` (per batch: phase,

@@ -76,7 +76,7 @@ import pandas as pd
 
 from analysis import contract
 from analysis.contract import RESULT_COLUMNS
-from analysis.designs import DUMMIES_DEFAULT
+from analysis.stats.designs import DUMMIES_DEFAULT
 from analysis.errors import InputError
 from analysis.paths import FACTORS_CSV, REPOSE_SCRIPT, YADE_PYTHON
 from analysis.tables import SYMBOL_RE, numeric_column, read_table, require_columns
@@ -218,7 +218,7 @@ def load_design(
     Parameters
     ----------
     path
-        Design table (``analysis/designs.py`` layout).
+        Design table (``analysis/stats/designs.py`` layout).
     options
         Profile and overrides applied to every row.
     factors_csv
@@ -758,7 +758,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``python -m analysis run``."""
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = __doc__
-    parser.add_argument("design", type=Path, help="design table (CSV, analysis/designs.py layout)")
+    parser.add_argument("design", type=Path, help="design table (CSV, analysis/stats/designs.py layout)")
     parser.add_argument("--out", type=Path, required=True, help="folder of the run folders and responses.csv")
     add_run_options(parser)
 

@@ -21,7 +21,6 @@
 """
 from __future__ import annotations
 
-import argparse
 from itertools import combinations
 from pathlib import Path
 
@@ -29,11 +28,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy import stats
 
-from analysis import rsm as rsm_mod
-from analysis import screening
+from analysis.stats import rsm as rsm_mod
 from analysis.errors import InputError
-from analysis.paths import FACTORS_CSV
-from analysis.tables import numeric_column, parse_list, print_json, read_table
 
 plt.switch_backend("Agg")  # files only; never a window (pyplot picks its backend lazily)
 
@@ -47,7 +43,7 @@ def save_figure(fig: plt.Figure, path: Path) -> Path:
 
 
 def pareto(result: dict, out: Path) -> Path:
-    """Pareto chart of standardised effects from a :func:`analysis.screening.screen` result.
+    """Pareto chart of standardised effects from a :func:`analysis.stats.screening.screen` result.
 
     Parameters
     ----------
@@ -259,104 +255,3 @@ def heap_plot(run_dir: Path, target: float, out: Path) -> Path:
     fig.suptitle(f"{run_dir.name}: {int(on.sum())} grains on the chassis, profile fit "
                  f"{res.get('angle_profile_deg') or float('nan'):.2f}°")
     return save_figure(fig, out)
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Sub-commands ``screen``, ``steepest``, ``rsm``, ``heap``."""
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = __doc__
-    sub = parser.add_subparsers(dest="stage", metavar="STAGE")
-    sub.required = True
-
-    p = sub.add_parser("screen", help="Pareto chart of standardised effects",
-                       description="pareto.png from a Plackett-Burman table (options as `screen`).")
-    p.add_argument("table", type=Path)
-    p.add_argument("--response", required=True)
-    p.add_argument("--factors")
-    p.add_argument("--dummies")
-    p.add_argument("--alpha", type=float, default=0.05)
-    p.add_argument("--out", type=Path, required=True, help="folder for the PNGs")
-    p.add_argument("--json", action="store_true", help="print the written paths as JSON")
-
-    p = sub.add_parser("steepest", help="response and relative error per step",
-                       description="steepest.png from a steepest-ascent table with responses.")
-    p.add_argument("table", type=Path)
-    p.add_argument("--response", required=True)
-    p.add_argument("--measured", type=float, required=True, help="measured value, e.g. 28.14")
-    p.add_argument("--out", type=Path, required=True, help="folder for the PNGs")
-    p.add_argument("--json", action="store_true", help="print the written paths as JSON")
-
-    p = sub.add_parser("heap", help="a simulated heap beside the target cone (Fig. 7)",
-                       description="heap.png from a repose run folder (result.json, heap.csv).")
-    p.add_argument("run_dir", type=Path)
-    p.add_argument("--target", type=float, default=28.14, help="measured angle [deg]")
-    p.add_argument("--out", type=Path, required=True, help="folder for the PNG")
-    p.add_argument("--json", action="store_true", help="print the written paths as JSON")
-
-    p = sub.add_parser("rsm", help="response surfaces, diagnostics, target trace",
-                       description="surface_*.png, pred_vs_actual.png, residuals.png and, with "
-                       "--target, target_trace.png (options as `rsm`).")
-    p.add_argument("table", type=Path)
-    p.add_argument("--response", required=True)
-    p.add_argument("--factors", required=True)
-    p.add_argument("--alpha", type=float, default=0.10)
-    p.add_argument("--target", type=float)
-    p.add_argument("--rule", choices=("centre", "reference"), default="centre")
-    p.add_argument("--reference")
-    p.add_argument("--level", type=float, default=0.95)
-    p.add_argument("--no-lack-of-fit", action="store_true")
-    p.add_argument("--factors-csv", type=Path, default=FACTORS_CSV)
-    p.add_argument("--out", type=Path, required=True, help="folder for the PNGs")
-    p.add_argument("--json", action="store_true", help="print the written paths as JSON")
-
-
-def main(args: argparse.Namespace) -> int:
-    """Write the stage's figures and list them."""
-    out: Path = args.out
-    written: list[Path] = []
-    if args.stage == "heap":
-        written.append(heap_plot(args.run_dir, args.target, out / "heap.png"))
-    elif args.stage == "screen":
-        table = read_table(args.table)
-        result = screening.screen(
-            table, args.response,
-            parse_list(args.factors, "--factors") if args.factors is not None else None,
-            parse_list(args.dummies, "--dummies") if args.dummies is not None else None,
-            args.alpha,
-        )
-        written.append(pareto(result, out / "pareto.png"))
-    elif args.stage == "steepest":
-        table = read_table(args.table)
-        y = numeric_column(table, args.response)
-        step = numeric_column(table, "step") if "step" in table.columns else np.arange(1, len(y) + 1)
-        if len(y) < 2:
-            raise InputError("a steepest-ascent plot needs at least 2 steps")
-        written.append(steepest_plot(step, y, args.measured, args.response, out / "steepest.png"))
-    else:
-        table = read_table(args.table)
-        symbols = parse_list(args.factors, "--factors")
-        if args.target is None and args.reference:
-            raise InputError("--reference needs --target")
-        factors = rsm_mod.load_factors_optional(args.factors_csv)
-        full = rsm_mod.fit_table(table, args.response, symbols, factors, not args.no_lack_of_fit)
-        reduced = rsm_mod.backward_eliminate(full, args.alpha, not args.no_lack_of_fit)
-        for t in reduced.terms:
-            if len(t) == 2 and t[0] != t[1]:
-                i, j = t
-                written.append(surface(reduced, i, j, args.response, out / f"surface_{symbols[i]}_{symbols[j]}.png"))
-        written.append(pred_vs_actual(reduced, args.response, out / "pred_vs_actual.png"))
-        written.append(residual_plots(reduced, out / "residuals.png"))
-        if args.target is not None:
-            reference = rsm_mod.parse_reference(args)
-            ref = None if reference is None else full.coding.code(np.array([reference.get(s, np.nan) for s in symbols]))
-            if ref is not None and not np.all(np.isfinite(ref)):
-                raise InputError(f"--reference: give exactly one value per factor ({', '.join(symbols)})")
-            opt = rsm_mod.solve_target(reduced, args.target, ref, args.level)
-            if len(symbols) >= 2:
-                written.append(target_trace(reduced, opt, out / "target_trace.png"))
-    if args.json:
-        print_json({"written": [str(p) for p in written]})
-    else:
-        for p in written:
-            print(p)
-    return 0

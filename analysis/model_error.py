@@ -59,7 +59,8 @@ import pandas as pd
 import statsmodels.formula.api as smf
 from scipy import stats
 
-from analysis import contract, designs, driver, extension
+from analysis import contract, driver, extension
+from analysis.stats import designs
 from analysis.errors import InputError
 from analysis.measured import load_measured, lookup
 from analysis.paths import MEASURED_CSV, RESULTS

@@ -56,12 +56,13 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from analysis import calibrate, contract, designs, fakes, rsm, screening
+from analysis import calibrate, contract, fakes
+from analysis.stats import designs, rsm, screening
 from analysis.stages import bbd as bbd_stage, pb as pb_stage, steepest as steepest_stage
 from analysis.errors import InputError
 from analysis.paths import RESULTS
 from analysis.tables import jsonable
-from analysis.verification import verify_values
+from analysis.stats.verification import verify_values
 
 TARGET = 28.14
 N_STEPS = 6

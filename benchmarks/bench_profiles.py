@@ -142,7 +142,8 @@ def compare(fast: list[dict[str, Any]], paper_folder: Path) -> dict[str, Any]:
 
 def run_both(k: int, span: float, out: Path) -> tuple[list[Path], Path]:
     """K fast runs (driver) and one shortened paper run at the paper point, in this session."""
-    from analysis import designs, driver
+    from analysis import driver
+    from analysis.stats import designs
     
     factors = contract.factors()
     table = designs.verification(factors, {"E": 0.26, "F": 0.38, "G": 0.08}, n_repeats=k, base_seed=1)

@@ -44,7 +44,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from analysis import contract, designs, driver
+from analysis import contract, driver
+from analysis.stats import designs
 from analysis.paths import RESULTS
 
 REDUCED = contract.REDUCED_HEAP

@@ -17,7 +17,7 @@ import pytest
 from scipy import optimize
 
 from analysis import calibrate, driver, fakes
-from analysis.__main__ import main
+from analysis.cli import main
 from analysis.tables import read_factors
 
 FACTORS = read_factors()

@@ -21,7 +21,7 @@ import pytest
 from scipy import optimize
 
 from analysis import driver
-from analysis.__main__ import main
+from analysis.cli import main
 from analysis.paths import PB_CSV, RUN_ALL
 from analysis.tables import read_factors
 from tests.fake_repose import planted_angle

@@ -9,7 +9,7 @@ import pandas as pd
 import pyDOE3
 import pytest
 
-from analysis import designs
+from analysis.stats import designs
 from analysis.errors import InputError
 from analysis.paths import BBD_CSV, DOE_TABLES, FACTORS_CSV, PB_CSV, STEEPEST_CSV, VERIFY_CSV
 from analysis.tables import read_factors
@@ -176,7 +176,7 @@ COMMITTED = {
 
 @pytest.mark.parametrize("path", list(COMMITTED), ids=lambda p: p.name)
 def test_committed_tables_are_regenerated_exactly(path: Path, tmp_path):
-    from analysis.__main__ import main
+    from analysis.cli import main
 
     out = tmp_path / path.name
     assert main(["design", *COMMITTED[path], "--base-seed", "20240501", "--out", str(out)]) == 0

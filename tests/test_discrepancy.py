@@ -1,4 +1,4 @@
-"""The model-error study's statistics (analysis.discrepancy) and the measured data (analysis.measured).
+"""The model-error study's statistics (analysis.stats.discrepancy) and the measured data (analysis.measured).
 
 Planted effects: the data generators below know the effect; the code under
 test sees only condition columns and values. Values mimic repose angles (°):
@@ -16,7 +16,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.discrepancy import ID, analyse, find_causes, read_table
+from analysis.stats.discrepancy import ID, analyse, find_causes
+from analysis.stats.joining import read_table
 from analysis.errors import InputError
 from analysis.measured import condition_table, load_measured, lookup
 from analysis.paths import MEASURED_CSV, ROOT

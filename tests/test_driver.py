@@ -19,7 +19,7 @@ import pandas as pd
 import pytest
 
 from analysis import driver
-from analysis.__main__ import main
+from analysis.cli import main
 from analysis.paths import PB_CSV
 from tests.yaderun import listening_sockets
 

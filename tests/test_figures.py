@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from analysis import figures, rsm
-from analysis.__main__ import main
+from analysis import figures
+from analysis.stats import rsm
+from analysis.cli import main
 from analysis.tables import read_table
 
 DATA = Path(__file__).parent / "data"
@@ -62,7 +63,7 @@ def test_rsm_without_target_has_no_trace(tmp_path, capsys):
 
 
 def test_pareto_uses_lenth_without_error_df(tmp_path):
-    from analysis import screening
+    from analysis.stats import screening
 
     t = read_table(DATA / "paper_table3_pb_analysed.csv")
     r = screening.screen(t, "angle_deg", factors=list("ABCDEFGHJKL"), dummies=[])

@@ -10,7 +10,7 @@ import pytest
 import statsmodels.formula.api as smf
 from statsmodels.stats.anova import anova_lm
 
-from analysis import rsm
+from analysis.stats import rsm
 from analysis.errors import InputError
 from analysis.tables import read_table
 

@@ -9,7 +9,7 @@ import pyDOE3
 import pytest
 from scipy import stats
 
-from analysis import screening
+from analysis.stats import screening
 from analysis.errors import InputError
 from analysis.tables import read_table
 

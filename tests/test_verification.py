@@ -10,7 +10,7 @@ from scipy import stats
 
 from analysis.errors import InputError
 from analysis.tables import read_table
-from analysis.verification import verify, verify_values
+from analysis.stats.verification import verify, verify_values
 
 DATA = Path(__file__).parent / "data"
 

@@ -5,7 +5,7 @@
 
 Reads ``steepest/steepest.json`` and ``steepest/design.csv``: the design's centre is the
 best step, its low and high levels the neighbouring steps (centre ∓ one step), as in the
-paper. After the runs, ``analysis/rsm.py`` fits the full quadratic (Type III ANOVA, lack
+paper. After the runs, ``analysis/stats/rsm.py`` fits the full quadratic (Type III ANOVA, lack
 of fit), reduces it by backward elimination at ``--reduce-alpha`` keeping hierarchy (the
 paper's Table 8) and solves the reduced model for the target angle: the point of the
 surface ŷ = target inside the design cube closest to the design centre (``--rule
@@ -23,8 +23,9 @@ import argparse
 import numpy as np
 import pandas as pd
 
-from analysis import contract, figures, rsm
-from analysis.designs import box_behnken
+from analysis import contract, figures
+from analysis.stats import rsm
+from analysis.stats.designs import box_behnken
 from analysis.errors import InputError
 from analysis.stages.common import (RESPONSE, add_common, announce, decision, read_csv, read_json,
                                     run_stage_design, stage_dir, target_of, write_json)
@@ -136,7 +137,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     """Run the Box-Behnken design, fit, reduce and solve for the target."""
     target = target_of(args)
-    reference = rsm.parse_reference(args)
+    reference = rsm.parse_reference(args.rule, args.reference)
     override = parse_assignments(args.optimum, "--optimum") if args.optimum else None
     steep_dir = stage_dir(args.results, "steepest")
     steepest = read_json(steep_dir / "steepest.json", "steepest")

@@ -4,7 +4,7 @@
 
 Runs the PB design (default: the 8 factors of ``factors.csv`` and the dummies J, K, L in
 12 runs, plus 1 centre point — the committed ``doe_tables/pb.csv``), screens the angle
-(``analysis/screening.py``: effects, dummy-column error, curvature) and decides which
+(``analysis/stats/screening.py``: effects, dummy-column error, curvature) and decides which
 factors go on: those significant at ``--screen-alpha`` in the t-test with the dummy/pure error;
 if fewer than 3 are, the next ones by |effect| until 3 (a Box–Behnken design needs 3),
 saying so. ``--significant`` replaces that decision.
@@ -17,8 +17,9 @@ from __future__ import annotations
 
 import argparse
 
-from analysis import contract, figures, screening
-from analysis.designs import DUMMIES_DEFAULT, plackett_burman
+from analysis import contract, figures
+from analysis.stats import screening
+from analysis.stats.designs import DUMMIES_DEFAULT, plackett_burman
 from analysis.errors import InputError
 from analysis.stages.common import (RESPONSE, add_common, announce, decision, run_stage_design, stage_dir,
                                     write_json, write_text)
@@ -33,7 +34,7 @@ def choose_significant(result: dict, override: list[str] | None, factors: list[s
     Parameters
     ----------
     result
-        :func:`analysis.screening.screen` result.
+        :func:`analysis.stats.screening.screen` result.
     override
         ``--significant`` (``None``: decide automatically).
     factors

@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 from analysis import contract, figures
-from analysis.designs import steepest_ascent
+from analysis.stats.designs import steepest_ascent
 from analysis.errors import InputError
 from analysis.stages.common import (RESPONSE, StageFailed, add_common, announce, decision, ok_rows, read_json,
                                     run_stage_design, stage_dir, target_of, write_json)

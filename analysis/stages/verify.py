@@ -6,7 +6,7 @@ Reads ``bbd/decisions.json`` (the calibrated point, the reduced model's predicti
 prediction interval there), runs ``--repeats`` simulations at that point with distinct
 seeds (the other factors at their middle level) and compares them with the target:
 relative errors, their mean (the paper's "average error"), one-sample t-test
-(``analysis/verification.py``).
+(``analysis/stats/verification.py``).
 
 Writes ``<results>/verify/``: ``design.csv``, runs, ``responses.csv``, ``verify.json``,
 ``stage.json``, ``figures/heap_<run_id>.png`` (each heap beside the target cone) and
@@ -23,8 +23,9 @@ matplotlib.use("Agg")  # files only
 import matplotlib.pyplot as plt
 import numpy as np
 
-from analysis import contract, figures, verification
-from analysis.designs import verification as verification_design
+from analysis import contract, figures
+from analysis.stats import verification
+from analysis.stats.designs import verification as verification_design
 from analysis.stages.common import (RESPONSE, add_common, read_json, run_stage_design, stage_dir,
                                     target_of, write_json)
 

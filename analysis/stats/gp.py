@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+__all__ = ["GaussianProcess"]
+
 S0: float = 10.0  # prior sd of the intercept, response units (degrees)
 S1: float = 20.0  # prior sd of a slope per coded unit
 _SF_MEDIAN, _SF_LOGSD = 1.0, 1.0

@@ -14,8 +14,6 @@ Definitions (the paper's, checked in ``tests/test_verification.py``):
 """
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -23,7 +21,9 @@ import pandas as pd
 from scipy import stats
 
 from analysis.errors import InputError
-from analysis.tables import numeric_column, print_json, read_table
+from analysis.tables import numeric_column
+
+__all__ = ["verify_values", "verify"]
 
 
 def verify_values(values: np.ndarray, measured: float, alpha: float = 0.05) -> dict[str, Any]:
@@ -82,28 +82,3 @@ def verify(table: pd.DataFrame, response: str, measured: float, alpha: float = 0
     if "run_id" in table.columns:
         out["run_ids"] = table["run_id"].astype(str).tolist()
     return {"response": response, **out}
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``python -m analysis verify``."""
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = __doc__
-    parser.add_argument("table", type=Path, help="CSV with one row per repeated simulation")
-    parser.add_argument("--response", required=True, help="response column, e.g. angle_height_deg")
-    parser.add_argument("--measured", type=float, required=True, help="measured value, e.g. 28.14")
-    parser.add_argument("--alpha", type=float, default=0.05, help="t-test level (default %(default)s)")
-    parser.add_argument("--json", action="store_true", help="print the result as JSON")
-
-
-def main(args: argparse.Namespace) -> int:
-    """Compute and print the verification statistics."""
-    r = verify(read_table(args.table), args.response, args.measured, args.alpha)
-    if args.json:
-        print_json(r)
-        return 0
-    errs = ", ".join(f"{e:.3f}" for e in r["relative_errors_pct"])
-    print(f"relative errors %: {errs}")
-    print(f"mean relative error {r['mean_relative_error_pct']:.3f} % (s.e. {r['error_of_mean_pct']:.3f}); "
-          f"error of the mean {r['relative_error_of_mean_pct']:.3f} %")
-    print(f"mean {r['mean']:.4g} vs measured {r['measured']:.4g}: t={r['t']:.3f}, df={r['df']}, p={r['t_test_p']:.4g}")
-    return 0

@@ -27,19 +27,17 @@ seed, not on when it is run.
 """
 from __future__ import annotations
 
-import argparse
 import zlib
-from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 import pandas as pd
 import pyDOE3
 
-from analysis import contract
 from analysis.errors import InputError
-from analysis.paths import FACTORS_CSV
-from analysis.tables import parse_assignments, parse_floats, parse_list
+
+__all__ = ["DUMMIES_DEFAULT", "derive_seeds", "plackett_burman", "steepest_ascent", "box_behnken",
+           "verification"]
 
 DUMMIES_DEFAULT: tuple[str, ...] = ("J", "K", "L")
 
@@ -307,89 +305,3 @@ def _check_symbols(factors: pd.DataFrame, symbols: Sequence[str]) -> None:
         raise InputError(
             f"--factors: {', '.join(unknown)} not in the factors table; allowed are {', '.join(factors.index)}"
         )
-
-
-def write_table(table: pd.DataFrame, out: Path) -> None:
-    """Write a design table as CSV (``%.10g`` numbers), creating the folder."""
-    out.parent.mkdir(parents=True, exist_ok=True)
-    table.to_csv(out, index=False, float_format="%.10g")
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Sub-commands ``pb``, ``steepest``, ``bbd``, ``verify``."""
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = __doc__
-    sub = parser.add_subparsers(dest="kind", metavar="KIND")
-    sub.required = True
-
-    def common(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--base-seed", type=int, required=True, help="base of the per-run seeds")
-        p.add_argument("--out", type=Path, required=True, help="CSV file to write")
-        p.add_argument("--factors-csv", type=Path, default=FACTORS_CSV, help="factors table (default %(default)s)")
-
-    p = sub.add_parser("pb", help="Plackett-Burman screening design + centre points",
-                       description="Plackett-Burman design for the factors (default all of the factors "
-                       "table) and dummy columns, e.g. A-H + J,K,L in 12 runs, plus centre points.")
-    p.add_argument("--factors", help="real factors, comma-separated (default: all in the factors table)")
-    p.add_argument("--dummies", default=",".join(DUMMIES_DEFAULT), help="dummy columns (default %(default)s)")
-    p.add_argument("--centre", type=int, default=1, help="centre points (default %(default)s)")
-    common(p)
-
-    p = sub.add_parser("steepest", help="steepest-ascent path",
-                       description="Points along a line from --start: either --step (actual increments "
-                       "per step) or --direction (coded units) with --coded-step.")
-    p.add_argument("--factors", required=True, help="moved factors, e.g. E,F,G")
-    p.add_argument("--start", required=True, help="actual values at step 1, e.g. 0.2,0.31,0.04")
-    g = p.add_mutually_exclusive_group(required=True)
-    g.add_argument("--step", help="actual increment per step, e.g. 0.1,0.07,0.03")
-    g.add_argument("--direction", help="direction in coded units, e.g. the effects 10.79,3.62,9.21")
-    p.add_argument("--coded-step", type=float, default=1.0,
-                   help="coded step of the leading factor with --direction (default %(default)s)")
-    p.add_argument("--steps", type=int, required=True, help="number of points on the path")
-    common(p)
-
-    p = sub.add_parser("bbd", help="Box-Behnken design (k >= 3)",
-                       description="Box-Behnken design; coded -1/+1 are --low/--high (default the "
-                       "factors table's range).")
-    p.add_argument("--factors", required=True, help="design factors, e.g. E,F,G")
-    p.add_argument("--low", help="actual values at -1, e.g. 0.20,0.31,0.04")
-    p.add_argument("--high", help="actual values at +1, e.g. 0.40,0.45,0.10")
-    p.add_argument("--centre", type=int, default=3, help="centre points (default %(default)s)")
-    common(p)
-
-    p = sub.add_parser("verify", help="repeats at one point",
-                       description="Repeated runs at one point with distinct seeds; factors not "
-                       "given are at their middle level.")
-    p.add_argument("--point", required=True, help="actual values, e.g. E=0.26,F=0.38,G=0.08")
-    p.add_argument("--repeats", type=int, default=3, help="number of runs (default %(default)s)")
-    common(p)
-
-
-def main(args: argparse.Namespace) -> int:
-    """Build the requested design and write it to ``--out``."""
-    factors = contract.factors(args.factors_csv)
-    if args.kind == "pb":
-        symbols = parse_list(args.factors, "--factors") if args.factors else None
-        table = plackett_burman(factors, symbols, parse_list(args.dummies, "--dummies"),
-                                args.centre, args.base_seed)
-    elif args.kind == "steepest":
-        symbols = parse_list(args.factors, "--factors")
-        table = steepest_ascent(
-            factors, symbols, parse_floats(args.start, "--start"), args.steps,
-            step=parse_floats(args.step, "--step") if args.step else None,
-            direction=parse_floats(args.direction, "--direction") if args.direction else None,
-            coded_step=args.coded_step, base_seed=args.base_seed,
-        )
-    elif args.kind == "bbd":
-        symbols = parse_list(args.factors, "--factors")
-        table = box_behnken(
-            factors, symbols,
-            parse_floats(args.low, "--low") if args.low else None,
-            parse_floats(args.high, "--high") if args.high else None,
-            args.centre, args.base_seed,
-        )
-    else:
-        table = verification(factors, parse_assignments(args.point, "--point"), args.repeats, args.base_seed)
-    write_table(table, args.out)
-    print(f"wrote {args.out} ({len(table)} runs)")
-    return 0

@@ -22,8 +22,6 @@ freedom (no dummies, one centre point) it falls back to Lenth's test and says so
 """
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
@@ -31,16 +29,9 @@ import pandas as pd
 from scipy import stats
 
 from analysis.errors import InputError
-from analysis.tables import (
-    SYMBOL_RE,
-    coded_column,
-    numeric_column,
-    parse_list,
-    print_json,
-    read_table,
-    require_columns,
-    row_label,
-)
+from analysis.tables import SYMBOL_RE, coded_column, numeric_column, require_columns, row_label
+
+__all__ = ["DEFAULT_DUMMIES", "lenth", "screen_arrays", "screen", "effects_table"]
 
 DEFAULT_DUMMIES: tuple[str, ...] = ("J", "K", "L")
 
@@ -302,43 +293,3 @@ def _check_two_level(table: pd.DataFrame, coded: np.ndarray, columns: list[str])
             f"coded columns '{columns[i]}' and '{columns[j]}' are not orthogonal; "
             "effects of a non-orthogonal design are confounded"
         )
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``python -m analysis screen``."""
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = __doc__
-    parser.add_argument("table", type=Path, help="CSV: run_id, coded columns (-1/0/+1), the response")
-    parser.add_argument("--response", required=True, help="response column, e.g. angle_height_deg")
-    parser.add_argument("--factors", help="real factors, comma-separated (default: symbol-named columns)")
-    parser.add_argument("--dummies", help="dummy columns for the error (default: J,K,L if present; '' for none)")
-    parser.add_argument("--alpha", type=float, default=0.05, help="significance level (default %(default)s)")
-    parser.add_argument("--json", action="store_true", help="print the result as JSON")
-
-
-def main(args: argparse.Namespace) -> int:
-    """Run the screening and print it."""
-    table = read_table(args.table)
-    result = screen(
-        table,
-        args.response,
-        parse_list(args.factors, "--factors") if args.factors is not None else None,
-        parse_list(args.dummies, "--dummies") if args.dummies is not None else None,
-        args.alpha,
-    )
-    if args.json:
-        print_json(result)
-        return 0
-    eff = effects_table(result)
-    print(f"Screening of '{args.response}' ({result['n_factorial']} factorial + {result['n_centre']} centre runs)")
-    print(eff[["symbol", "effect", "sum_sq", "contribution_pct", "t", "p_value", "rank"]]
-          .to_string(index=False, float_format="%.4g"))
-    print(f"significant at alpha={args.alpha} ({result['significance_basis']}): "
-          f"{', '.join(result['significant']) or 'none'}")
-    ln = result["lenth"]
-    print(f"Lenth: PSE={ln['pse']:.4g}, ME={ln['me']:.4g}, significant: {', '.join(ln['significant']) or 'none'}")
-    c = result["curvature"]
-    if c["n_centre"]:
-        print(f"curvature: centre {c['centre_mean']:.4g} vs factorial {c['factorial_mean']:.4g}, "
-              f"p={c['p_value'] if c['p_value'] is None else format(c['p_value'], '.4g')}")
-    return 0

@@ -40,9 +40,7 @@ prediction is closest to T is reported with ``target_reached: false``.
 """
 from __future__ import annotations
 
-import argparse
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
@@ -50,16 +48,10 @@ import pandas as pd
 from scipy import optimize, stats
 
 from analysis.errors import InputError
-from analysis.paths import FACTORS_CSV
-from analysis.tables import (
-    numeric_column,
-    parse_assignments,
-    parse_list,
-    print_json,
-    read_factors,
-    read_table,
-    require_columns,
-)
+from analysis.tables import numeric_column, parse_assignments, require_columns
+
+__all__ = ["Term", "full_quadratic_terms", "term_name", "model_matrix", "Coding", "ModelFit", "fit_model",
+           "backward_eliminate", "solve_target", "factor_columns", "fit_table", "analyse", "parse_reference"]
 
 Term = tuple[int, ...]  # () intercept, (i,) linear, (i, j) i<j interaction, (i, i) square
 
@@ -647,73 +639,28 @@ def analyse(
     return out
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``python -m analysis rsm``."""
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = __doc__
-    parser.add_argument("table", type=Path, help="CSV: actual-unit factor columns and the response")
-    parser.add_argument("--response", required=True, help="response column")
-    parser.add_argument("--factors", required=True,
-                        help="factor symbols, e.g. E,F,G; actual values from the column named by the "
-                             "parameter (factors table, e.g. mu_s_qq) if present, else by the symbol")
-    parser.add_argument("--alpha", type=float, default=0.10,
-                        help="backward-elimination significance level (default %(default)s)")
-    parser.add_argument("--target", type=float, help="solve the reduced model for this response")
-    parser.add_argument("--rule", choices=("centre", "reference"), default="centre",
-                        help="which point of the target surface: closest to the design centre (default) "
-                             "or to --reference")
-    parser.add_argument("--reference", help="reference point in actual units, e.g. E=0.468,F=0.545,G=0.141")
-    parser.add_argument("--level", type=float, default=0.95, help="prediction-interval coverage (default %(default)s)")
-    parser.add_argument("--no-lack-of-fit", action="store_true",
-                        help="allow tables without replicated points (lack_of_fit_p is then null)")
-    parser.add_argument("--factors-csv", type=Path, default=FACTORS_CSV,
-                        help="factors table used to find parameter-named columns (default %(default)s)")
-    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+def parse_reference(rule: str, reference: str | None) -> dict[str, float] | None:
+    """The reference point of ``--rule reference`` (checked against the rule).
 
+    Parameters
+    ----------
+    rule
+        ``centre`` or ``reference`` (which point of the target surface :func:`solve_target` picks).
+    reference
+        ``SYMBOL=VALUE,...`` in actual units, or ``None``.
 
-def load_factors_optional(path: Path) -> pd.DataFrame | None:
-    """The factors table if the file exists (it only maps symbols to column names here)."""
-    return read_factors(path) if Path(path).is_file() else None
+    Returns
+    -------
+    dict or None
+        Symbol to value; ``None`` without a reference.
 
-
-def parse_reference(args: argparse.Namespace) -> dict[str, float] | None:
-    """The reference point of ``--rule reference`` (checked against ``--rule``)."""
-    if args.rule == "reference" and not args.reference:
+    Raises
+    ------
+    InputError
+        ``reference`` rule without a point, or a point with the ``centre`` rule.
+    """
+    if rule == "reference" and not reference:
         raise InputError("--rule reference needs --reference SYMBOL=VALUE,...")
-    if args.rule == "centre" and args.reference:
+    if rule == "centre" and reference:
         raise InputError("--reference is only used with --rule reference")
-    return parse_assignments(args.reference, "--reference") if args.reference else None
-
-
-def main(args: argparse.Namespace) -> int:
-    """Fit, reduce, optionally solve, and print."""
-    if args.target is None and args.reference:
-        raise InputError("--reference needs --target")
-    result = analyse(
-        read_table(args.table), args.response, parse_list(args.factors, "--factors"), args.alpha,
-        args.target, parse_reference(args), load_factors_optional(args.factors_csv),
-        not args.no_lack_of_fit, args.level,
-    )
-    if args.json:
-        print_json(result)
-        return 0
-    for key in ("full", "reduced"):
-        r = result[key]
-        print(f"== {key} model: {' + '.join(r['terms'])}")
-        anova = pd.DataFrame(r["anova"]).T[["sum_sq", "df", "F", "p_value"]]
-        print(anova.to_string(float_format="%.4g"))
-        print(f"R2={r['r2']:.4f} adjR2={r['r2_adj']:.4f} predR2={r['r2_pred']:.4f} std.dev={r['std_dev']:.4f} "
-              f"CV%={r['cv_pct']:.3f} AdeqPrec={r['adeq_precision']:.3f} LOF p={r['lack_of_fit_p']}")
-        eq = " ".join(f"{v:+.4g}" + ("" if t == "Intercept" else f"*{t}") for t, v in r["coef_actual"].items())
-        print(f"actual units: {args.response} = {eq}")
-        if r["diagnostics"]["influential"]:
-            print(f"influential runs: {', '.join(r['diagnostics']['influential'])}")
-    if "optimum" in result:
-        o = result["optimum"]
-        pts = ", ".join(f"{s}={o[s]:.4g}" for s in result["factors"])
-        print(f"optimum ({o['rule']}): {pts}; predicted {o['predicted']:.4g}, "
-              f"{100 * o['prediction_interval_level']:g}% PI [{o['prediction_interval'][0]:.4g}, "
-              f"{o['prediction_interval'][1]:.4g}]")
-        if o["solution_set"]:
-            print("solution set extent: " + ", ".join(f"{s} {lo:.4g}..{hi:.4g}" for s, (lo, hi) in o["solution_set"].items()))
-    return 0
+    return parse_assignments(reference, "--reference") if reference else None

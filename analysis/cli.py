@@ -1,0 +1,454 @@
+"""The command line: ``python -m analysis COMMAND ...`` (the one layer that parses options).
+
+Each command is a pair of functions here: ``_<command>_arguments(parser)`` declares its
+options, ``_<command>(args)`` turns them into calls of the package and prints. The
+statistics (``analysis.stats``) never see an option; the study (``analysis.study``) and
+the report (``analysis.report``) are called with plain values.
+
+Exit status: 0 done; 1 runs failed (named); 2 bad input (one line on stderr, nothing run).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+
+from analysis import contract, figures
+from analysis.errors import InputError
+from analysis.paths import FACTORS_CSV
+from analysis.stats import designs, discrepancy, joining, rsm, screening, verification
+from analysis.tables import (jsonable, numeric_column, parse_assignments, parse_floats, parse_list, print_json,
+                             read_factors, read_table)
+
+Arguments = Callable[[argparse.ArgumentParser], None]
+Run = Callable[[argparse.Namespace], int]
+
+
+# ------------------------------------------------------------------------------ design
+
+def _design_arguments(parser: argparse.ArgumentParser) -> None:
+    """Sub-commands ``pb``, ``steepest``, ``bbd``, ``verify``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = designs.__doc__
+    sub = parser.add_subparsers(dest="kind", metavar="KIND")
+    sub.required = True
+
+    def common(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--base-seed", type=int, required=True, help="base of the per-run seeds")
+        p.add_argument("--out", type=Path, required=True, help="CSV file to write")
+        p.add_argument("--factors-csv", type=Path, default=FACTORS_CSV, help="factors table (default %(default)s)")
+
+    p = sub.add_parser("pb", help="Plackett-Burman screening design + centre points",
+                       description="Plackett-Burman design for the factors (default all of the factors "
+                       "table) and dummy columns, e.g. A-H + J,K,L in 12 runs, plus centre points.")
+    p.add_argument("--factors", help="real factors, comma-separated (default: all in the factors table)")
+    p.add_argument("--dummies", default=",".join(designs.DUMMIES_DEFAULT), help="dummy columns (default %(default)s)")
+    p.add_argument("--centre", type=int, default=1, help="centre points (default %(default)s)")
+    common(p)
+
+    p = sub.add_parser("steepest", help="steepest-ascent path",
+                       description="Points along a line from --start: either --step (actual increments "
+                       "per step) or --direction (coded units) with --coded-step.")
+    p.add_argument("--factors", required=True, help="moved factors, e.g. E,F,G")
+    p.add_argument("--start", required=True, help="actual values at step 1, e.g. 0.2,0.31,0.04")
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--step", help="actual increment per step, e.g. 0.1,0.07,0.03")
+    g.add_argument("--direction", help="direction in coded units, e.g. the effects 10.79,3.62,9.21")
+    p.add_argument("--coded-step", type=float, default=1.0,
+                   help="coded step of the leading factor with --direction (default %(default)s)")
+    p.add_argument("--steps", type=int, required=True, help="number of points on the path")
+    common(p)
+
+    p = sub.add_parser("bbd", help="Box-Behnken design (k >= 3)",
+                       description="Box-Behnken design; coded -1/+1 are --low/--high (default the "
+                       "factors table's range).")
+    p.add_argument("--factors", required=True, help="design factors, e.g. E,F,G")
+    p.add_argument("--low", help="actual values at -1, e.g. 0.20,0.31,0.04")
+    p.add_argument("--high", help="actual values at +1, e.g. 0.40,0.45,0.10")
+    p.add_argument("--centre", type=int, default=3, help="centre points (default %(default)s)")
+    common(p)
+
+    p = sub.add_parser("verify", help="repeats at one point",
+                       description="Repeated runs at one point with distinct seeds; factors not "
+                       "given are at their middle level.")
+    p.add_argument("--point", required=True, help="actual values, e.g. E=0.26,F=0.38,G=0.08")
+    p.add_argument("--repeats", type=int, default=3, help="number of runs (default %(default)s)")
+    common(p)
+
+
+def write_design(table: pd.DataFrame, out: Path) -> None:
+    """Write a design table as CSV (``%.10g`` numbers), creating the folder."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    table.to_csv(out, index=False, float_format="%.10g")
+
+
+def _design(args: argparse.Namespace) -> int:
+    """Build the requested design and write it to ``--out``."""
+    factors = contract.factors(args.factors_csv)
+    if args.kind == "pb":
+        symbols = parse_list(args.factors, "--factors") if args.factors else None
+        table = designs.plackett_burman(factors, symbols, parse_list(args.dummies, "--dummies"),
+                                        args.centre, args.base_seed)
+    elif args.kind == "steepest":
+        symbols = parse_list(args.factors, "--factors")
+        table = designs.steepest_ascent(
+            factors, symbols, parse_floats(args.start, "--start"), args.steps,
+            step=parse_floats(args.step, "--step") if args.step else None,
+            direction=parse_floats(args.direction, "--direction") if args.direction else None,
+            coded_step=args.coded_step, base_seed=args.base_seed,
+        )
+    elif args.kind == "bbd":
+        symbols = parse_list(args.factors, "--factors")
+        table = designs.box_behnken(
+            factors, symbols,
+            parse_floats(args.low, "--low") if args.low else None,
+            parse_floats(args.high, "--high") if args.high else None,
+            args.centre, args.base_seed,
+        )
+    else:
+        table = designs.verification(factors, parse_assignments(args.point, "--point"), args.repeats,
+                                     args.base_seed)
+    write_design(table, args.out)
+    print(f"wrote {args.out} ({len(table)} runs)")
+    return 0
+
+
+# ------------------------------------------------------------------------------ screen
+
+def _screen_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``python -m analysis screen``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = screening.__doc__
+    parser.add_argument("table", type=Path, help="CSV: run_id, coded columns (-1/0/+1), the response")
+    parser.add_argument("--response", required=True, help="response column, e.g. angle_height_deg")
+    parser.add_argument("--factors", help="real factors, comma-separated (default: symbol-named columns)")
+    parser.add_argument("--dummies", help="dummy columns for the error (default: J,K,L if present; '' for none)")
+    parser.add_argument("--alpha", type=float, default=0.05, help="significance level (default %(default)s)")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def _screening_of(args: argparse.Namespace) -> dict:
+    """:func:`analysis.stats.screening.screen` of the table and options of ``screen`` (or ``figures screen``)."""
+    return screening.screen(
+        read_table(args.table), args.response,
+        parse_list(args.factors, "--factors") if args.factors is not None else None,
+        parse_list(args.dummies, "--dummies") if args.dummies is not None else None,
+        args.alpha,
+    )
+
+
+def _screen(args: argparse.Namespace) -> int:
+    """Run the screening and print it."""
+    result = _screening_of(args)
+    if args.json:
+        print_json(result)
+        return 0
+    eff = screening.effects_table(result)
+    print(f"Screening of '{args.response}' ({result['n_factorial']} factorial + {result['n_centre']} centre runs)")
+    print(eff[["symbol", "effect", "sum_sq", "contribution_pct", "t", "p_value", "rank"]]
+          .to_string(index=False, float_format="%.4g"))
+    print(f"significant at alpha={args.alpha} ({result['significance_basis']}): "
+          f"{', '.join(result['significant']) or 'none'}")
+    ln = result["lenth"]
+    print(f"Lenth: PSE={ln['pse']:.4g}, ME={ln['me']:.4g}, significant: {', '.join(ln['significant']) or 'none'}")
+    c = result["curvature"]
+    if c["n_centre"]:
+        print(f"curvature: centre {c['centre_mean']:.4g} vs factorial {c['factorial_mean']:.4g}, "
+              f"p={c['p_value'] if c['p_value'] is None else format(c['p_value'], '.4g')}")
+    return 0
+
+
+# ------------------------------------------------------------------------------ rsm
+
+def _rsm_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``python -m analysis rsm``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = rsm.__doc__
+    parser.add_argument("table", type=Path, help="CSV: actual-unit factor columns and the response")
+    parser.add_argument("--response", required=True, help="response column")
+    parser.add_argument("--factors", required=True,
+                        help="factor symbols, e.g. E,F,G; actual values from the column named by the "
+                             "parameter (factors table, e.g. mu_s_qq) if present, else by the symbol")
+    parser.add_argument("--alpha", type=float, default=0.10,
+                        help="backward-elimination significance level (default %(default)s)")
+    parser.add_argument("--target", type=float, help="solve the reduced model for this response")
+    parser.add_argument("--rule", choices=("centre", "reference"), default="centre",
+                        help="which point of the target surface: closest to the design centre (default) "
+                             "or to --reference")
+    parser.add_argument("--reference", help="reference point in actual units, e.g. E=0.468,F=0.545,G=0.141")
+    parser.add_argument("--level", type=float, default=0.95, help="prediction-interval coverage (default %(default)s)")
+    parser.add_argument("--no-lack-of-fit", action="store_true",
+                        help="allow tables without replicated points (lack_of_fit_p is then null)")
+    parser.add_argument("--factors-csv", type=Path, default=FACTORS_CSV,
+                        help="factors table used to find parameter-named columns (default %(default)s)")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def _factors_optional(path: Path) -> pd.DataFrame | None:
+    """The factors table if the file exists (it only maps symbols to column names for ``rsm``)."""
+    return read_factors(path) if Path(path).is_file() else None
+
+
+def _rsm(args: argparse.Namespace) -> int:
+    """Fit, reduce, optionally solve, and print."""
+    if args.target is None and args.reference:
+        raise InputError("--reference needs --target")
+    result = rsm.analyse(
+        read_table(args.table), args.response, parse_list(args.factors, "--factors"), args.alpha,
+        args.target, rsm.parse_reference(args.rule, args.reference), _factors_optional(args.factors_csv),
+        not args.no_lack_of_fit, args.level,
+    )
+    if args.json:
+        print_json(result)
+        return 0
+    for key in ("full", "reduced"):
+        r = result[key]
+        print(f"== {key} model: {' + '.join(r['terms'])}")
+        anova = pd.DataFrame(r["anova"]).T[["sum_sq", "df", "F", "p_value"]]
+        print(anova.to_string(float_format="%.4g"))
+        print(f"R2={r['r2']:.4f} adjR2={r['r2_adj']:.4f} predR2={r['r2_pred']:.4f} std.dev={r['std_dev']:.4f} "
+              f"CV%={r['cv_pct']:.3f} AdeqPrec={r['adeq_precision']:.3f} LOF p={r['lack_of_fit_p']}")
+        eq = " ".join(f"{v:+.4g}" + ("" if t == "Intercept" else f"*{t}") for t, v in r["coef_actual"].items())
+        print(f"actual units: {args.response} = {eq}")
+        if r["diagnostics"]["influential"]:
+            print(f"influential runs: {', '.join(r['diagnostics']['influential'])}")
+    if "optimum" in result:
+        o = result["optimum"]
+        pts = ", ".join(f"{s}={o[s]:.4g}" for s in result["factors"])
+        print(f"optimum ({o['rule']}): {pts}; predicted {o['predicted']:.4g}, "
+              f"{100 * o['prediction_interval_level']:g}% PI [{o['prediction_interval'][0]:.4g}, "
+              f"{o['prediction_interval'][1]:.4g}]")
+        if o["solution_set"]:
+            print("solution set extent: " + ", ".join(f"{s} {lo:.4g}..{hi:.4g}"
+                                                      for s, (lo, hi) in o["solution_set"].items()))
+    return 0
+
+
+# ------------------------------------------------------------------------------ verify
+
+def _verify_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``python -m analysis verify``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = verification.__doc__
+    parser.add_argument("table", type=Path, help="CSV with one row per repeated simulation")
+    parser.add_argument("--response", required=True, help="response column, e.g. angle_height_deg")
+    parser.add_argument("--measured", type=float, required=True, help="measured value, e.g. 28.14")
+    parser.add_argument("--alpha", type=float, default=0.05, help="t-test level (default %(default)s)")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def _verify(args: argparse.Namespace) -> int:
+    """Compute and print the verification statistics."""
+    r = verification.verify(read_table(args.table), args.response, args.measured, args.alpha)
+    if args.json:
+        print_json(r)
+        return 0
+    errs = ", ".join(f"{e:.3f}" for e in r["relative_errors_pct"])
+    print(f"relative errors %: {errs}")
+    print(f"mean relative error {r['mean_relative_error_pct']:.3f} % (s.e. {r['error_of_mean_pct']:.3f}); "
+          f"error of the mean {r['relative_error_of_mean_pct']:.3f} %")
+    print(f"mean {r['mean']:.4g} vs measured {r['measured']:.4g}: t={r['t']:.3f}, df={r['df']}, "
+          f"p={r['t_test_p']:.4g}")
+    return 0
+
+
+# ------------------------------------------------------------------------------ figures
+
+def _figures_arguments(parser: argparse.ArgumentParser) -> None:
+    """Sub-commands ``screen``, ``steepest``, ``rsm``, ``heap``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = figures.__doc__
+    sub = parser.add_subparsers(dest="stage", metavar="STAGE")
+    sub.required = True
+
+    p = sub.add_parser("screen", help="Pareto chart of standardised effects",
+                       description="pareto.png from a Plackett-Burman table (options as `screen`).")
+    p.add_argument("table", type=Path)
+    p.add_argument("--response", required=True)
+    p.add_argument("--factors")
+    p.add_argument("--dummies")
+    p.add_argument("--alpha", type=float, default=0.05)
+    p.add_argument("--out", type=Path, required=True, help="folder for the PNGs")
+    p.add_argument("--json", action="store_true", help="print the written paths as JSON")
+
+    p = sub.add_parser("steepest", help="response and relative error per step",
+                       description="steepest.png from a steepest-ascent table with responses.")
+    p.add_argument("table", type=Path)
+    p.add_argument("--response", required=True)
+    p.add_argument("--measured", type=float, required=True, help="measured value, e.g. 28.14")
+    p.add_argument("--out", type=Path, required=True, help="folder for the PNGs")
+    p.add_argument("--json", action="store_true", help="print the written paths as JSON")
+
+    p = sub.add_parser("heap", help="a simulated heap beside the target cone (Fig. 7)",
+                       description="heap.png from a repose run folder (result.json, heap.csv).")
+    p.add_argument("run_dir", type=Path)
+    p.add_argument("--target", type=float, default=28.14, help="measured angle [deg]")
+    p.add_argument("--out", type=Path, required=True, help="folder for the PNG")
+    p.add_argument("--json", action="store_true", help="print the written paths as JSON")
+
+    p = sub.add_parser("rsm", help="response surfaces, diagnostics, target trace",
+                       description="surface_*.png, pred_vs_actual.png, residuals.png and, with "
+                       "--target, target_trace.png (options as `rsm`).")
+    p.add_argument("table", type=Path)
+    p.add_argument("--response", required=True)
+    p.add_argument("--factors", required=True)
+    p.add_argument("--alpha", type=float, default=0.10)
+    p.add_argument("--target", type=float)
+    p.add_argument("--rule", choices=("centre", "reference"), default="centre")
+    p.add_argument("--reference")
+    p.add_argument("--level", type=float, default=0.95)
+    p.add_argument("--no-lack-of-fit", action="store_true")
+    p.add_argument("--factors-csv", type=Path, default=FACTORS_CSV)
+    p.add_argument("--out", type=Path, required=True, help="folder for the PNGs")
+    p.add_argument("--json", action="store_true", help="print the written paths as JSON")
+
+
+def _figures(args: argparse.Namespace) -> int:
+    """Write the stage's figures and list them."""
+    out: Path = args.out
+    written: list[Path] = []
+    if args.stage == "heap":
+        written.append(figures.heap_plot(args.run_dir, args.target, out / "heap.png"))
+    elif args.stage == "screen":
+        written.append(figures.pareto(_screening_of(args), out / "pareto.png"))
+    elif args.stage == "steepest":
+        table = read_table(args.table)
+        y = numeric_column(table, args.response)
+        step = numeric_column(table, "step") if "step" in table.columns else np.arange(1, len(y) + 1)
+        if len(y) < 2:
+            raise InputError("a steepest-ascent plot needs at least 2 steps")
+        written.append(figures.steepest_plot(step, y, args.measured, args.response, out / "steepest.png"))
+    else:
+        table = read_table(args.table)
+        symbols = parse_list(args.factors, "--factors")
+        if args.target is None and args.reference:
+            raise InputError("--reference needs --target")
+        factors = _factors_optional(args.factors_csv)
+        full = rsm.fit_table(table, args.response, symbols, factors, not args.no_lack_of_fit)
+        reduced = rsm.backward_eliminate(full, args.alpha, not args.no_lack_of_fit)
+        for t in reduced.terms:
+            if len(t) == 2 and t[0] != t[1]:
+                i, j = t
+                written.append(figures.surface(reduced, i, j, args.response,
+                                               out / f"surface_{symbols[i]}_{symbols[j]}.png"))
+        written.append(figures.pred_vs_actual(reduced, args.response, out / "pred_vs_actual.png"))
+        written.append(figures.residual_plots(reduced, out / "residuals.png"))
+        if args.target is not None:
+            reference = rsm.parse_reference(args.rule, args.reference)
+            ref = None if reference is None else full.coding.code(np.array([reference.get(s, np.nan)
+                                                                             for s in symbols]))
+            if ref is not None and not np.all(np.isfinite(ref)):
+                raise InputError(f"--reference: give exactly one value per factor ({', '.join(symbols)})")
+            opt = rsm.solve_target(reduced, args.target, ref, args.level)
+            if len(symbols) >= 2:
+                written.append(figures.target_trace(reduced, opt, out / "target_trace.png"))
+    if args.json:
+        print_json({"written": [str(p) for p in written]})
+    else:
+        for p in written:
+            print(p)
+    return 0
+
+
+# ------------------------------------------------------------------------------ discrepancy
+
+def _discrepancy_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``python -m analysis discrepancy``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = discrepancy.__doc__
+    parser.add_argument("--measured", required=True, type=Path, help="CSV: condition_id, conditions..., value")
+    parser.add_argument("--simulated", required=True, type=Path, help="CSV: condition_id, conditions..., value")
+    parser.add_argument("--alpha", type=float, default=0.05, help="Benjamini-Hochberg level (default 0.05)")
+    parser.add_argument("--encode", action="append", default=[], metavar="COL=RULE",
+                        help="numeric coding of a text condition: COL=onehot or COL=a:0,b:1 (repeatable)")
+    parser.add_argument("--ignore", action="append", default=[], metavar="COL",
+                        help="column that is not a condition (e.g. sd, note); repeatable")
+    parser.add_argument("--quantity", metavar="Q",
+                        help="the measured file is in the measured-data format (doe_tables/measured.csv): take "
+                             "its rows of quantity Q, measurement_id as condition_id")
+    parser.add_argument("--pair", metavar="P", help="with --quantity: only the rows of this pair, e.g. quinoa-PLA")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def _discrepancy(args: argparse.Namespace) -> int:
+    """Run the study on two files and print the result."""
+    encodings = dict(joining.parse_encoding(spec) for spec in args.encode)
+    if args.pair is not None and args.quantity is None:
+        raise InputError("--pair: only with --quantity (a measured-data file)")
+    measured, simulated, per_run = joining.read_pair(args.measured, args.simulated, tuple(args.ignore),
+                                                     args.quantity, args.pair)
+    table, conditions, sources, unmatched = joining.join_tables(measured, simulated, encodings)
+    result = discrepancy.analyse(table, conditions, args.alpha, sources)
+    result["unmatched"] = unmatched
+    result["per_run_columns"] = per_run
+    if args.json:
+        print(json.dumps(jsonable(result), indent=2, allow_nan=False))
+    else:
+        print(discrepancy.format_summary(result))
+    return 0
+
+
+# ------------------------------------------------------------------------------ commands of other layers
+
+def _delegate(module_name: str) -> tuple[Arguments, Run]:
+    """A command whose options and entry still live in its own module (imported when invoked)."""
+    def arguments(parser: argparse.ArgumentParser) -> None:
+        importlib.import_module(module_name).add_arguments(parser)
+
+    def run(args: argparse.Namespace) -> int:
+        return int(importlib.import_module(module_name).main(args) or 0)
+    return arguments, run
+
+
+# command -> (options, entry, one-line help)
+COMMANDS: dict[str, tuple[Arguments, Run, str]] = {
+    "design": (_design_arguments, _design, "write design tables (pb, steepest, bbd, verify) as CSV"),
+    "screen": (_screen_arguments, _screen, "Plackett-Burman screening of a table with responses"),
+    "rsm": (_rsm_arguments, _rsm, "quadratic response surface, ANOVA, reduction, solve for a target"),
+    "verify": (_verify_arguments, _verify, "relative errors and t-test of repeated runs vs. a measured value"),
+    "figures": (_figures_arguments, _figures, "write the PNG figures of a stage"),
+    "discrepancy": (_discrepancy_arguments, _discrepancy,
+                    "model-error study: what explains simulated vs. measured"),
+    "model-error": (*_delegate("analysis.model_error"),
+                    "model-error study: repose runs with measured inputs, before and after the extension"),
+    "calibrate": (*_delegate("analysis.calibrate"),
+                  "sequential calibration to a measured angle in few runs, with the consistent set"),
+    "run": (*_delegate("analysis.driver"),
+            "run every row of a design table (one per-run process per row; resumable)"),
+    "stage": (*_delegate("analysis.stages"),
+              "one stage of the study (pb, steepest, bbd, verify, report); run_all.sh runs them all"),
+}
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """Top-level parser; the sub-parser of ``command`` (if given) gets its options."""
+    parser = argparse.ArgumentParser(prog="python -m analysis", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name, (arguments, _, help_text) in COMMANDS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        if name == command:
+            arguments(p)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse ``argv`` (default ``sys.argv[1:]``), run the command, return its exit status."""
+    argv = sys.argv[1:] if argv is None else argv
+    command = next((a for a in argv if a in COMMANDS), None)
+    args = build_parser(command).parse_args(argv)
+    try:
+        return int(COMMANDS[args.command][1](args) or 0)
+    except (InputError, contract.ContractError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        # Output piped into e.g. `head`: stop quietly, as Unix tools do.
+        sys.stderr.close()
+        return 0
