@@ -415,13 +415,13 @@ COMMANDS: dict[str, tuple[Arguments, Run, str]] = {
     "figures": (_figures_arguments, _figures, "write the PNG figures of a stage"),
     "discrepancy": (_discrepancy_arguments, _discrepancy,
                     "model-error study: what explains simulated vs. measured"),
-    "model-error": (*_delegate("analysis.model_error"),
+    "model-error": (*_delegate("analysis.study.model_error"),
                     "model-error study: repose runs with measured inputs, before and after the extension"),
-    "calibrate": (*_delegate("analysis.calibrate"),
+    "calibrate": (*_delegate("analysis.study.calibrate"),
                   "sequential calibration to a measured angle in few runs, with the consistent set"),
-    "run": (*_delegate("analysis.driver"),
+    "run": (*_delegate("analysis.study.driver"),
             "run every row of a design table (one per-run process per row; resumable)"),
-    "stage": (*_delegate("analysis.stages"),
+    "stage": (*_delegate("analysis.study.stages"),
               "one stage of the study (pb, steepest, bbd, verify, report); run_all.sh runs them all"),
 }
 

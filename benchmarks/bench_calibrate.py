@@ -1,14 +1,14 @@
-"""Runs needed and error reached: the sequential calibration vs. the paper's full chain, on analytic fakes.
+"""Runs needed and error reached: the sequential calibration vs. the paper's full chain, on analytic analytic_response.
 
 Usage::
 
     .venv/bin/python benchmarks/bench_calibrate.py [--seeds 100] [--fakes paper,saturating] [--out DIR]
 
-For each fake of ``analysis.fakes`` and each seed 0 … N−1 (seeded noise, so every
+For each fake of ``analysis.stats.analytic_response`` and each seed 0 … N−1 (seeded noise, so every
 number is reproducible):
 
 ``sequential (bbd)``
-    ``analysis.calibrate`` with its defaults: E, F, G on the paper's Box–Behnken
+    ``analysis.study.calibrate`` with its defaults: E, F, G on the paper's Box–Behnken
     region, budget 12 (6 initial, 3 sequential, 3 verification runs).
 ``sequential (bbd), budget 9``
     the same without sequential runs (6 initial + 3 verification): what the
@@ -17,7 +17,7 @@ number is reproducible):
     the same on Table 2's ranges of E, F, G: no knowledge from the paper's 19
     screening and steepest-ascent runs, only its choice of factors.
 ``full chain``
-    the study's chain (``run_all.sh``: ``analysis.stages``) with the fake in place of
+    the study's chain (``run_all.sh``: ``analysis.study.stages``) with the fake in place of
     the driver, every decision by the stages' own functions: Plackett–Burman (A–H +
     J, K, L, 12 runs + 1 centre) screened at α = 0.05 with the dummy error, the
     significant factors (padded to 3 by |effect|; ``stages.pb.choose_significant``)
@@ -56,9 +56,11 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from analysis import calibrate, contract, fakes
+from analysis import contract
+from analysis.stats import analytic_response
+from analysis.study import calibrate
 from analysis.stats import designs, rsm, screening
-from analysis.stages import bbd as bbd_stage, pb as pb_stage, steepest as steepest_stage
+from analysis.study.stages import bbd as bbd_stage, pb as pb_stage, steepest as steepest_stage
 from analysis.errors import InputError
 from analysis.paths import RESULTS
 from analysis.tables import jsonable
@@ -69,19 +71,19 @@ N_STEPS = 6
 OUT_DEFAULT = RESULTS / "calibration_benchmark"
 
 
-def _simulate(fake: fakes.Fake, table: pd.DataFrame) -> pd.DataFrame:
+def _simulate(fake: analytic_response.Response, table: pd.DataFrame) -> pd.DataFrame:
     """The design table joined with the fake's angles."""
-    return table.merge(fakes.simulate(fake, table), on="run_id")
+    return table.merge(analytic_response.simulate(fake, table), on="run_id")
 
 
-def _true_error_pct(fake: fakes.Fake, factors: pd.DataFrame, point: dict[str, float]) -> float:
+def _true_error_pct(fake: analytic_response.Response, factors: pd.DataFrame, point: dict[str, float]) -> float:
     """100·|θ(x) − T|/T of the noise-free fake at a point (symbols; the others at Table 2 middle)."""
     params = {row["name"]: [point.get(sym, row["centre"])] for sym, row in factors.iterrows()}
     return float(100 * abs(fake.true_angle(pd.DataFrame(params))[0] - TARGET) / TARGET)
 
 
-def full_chain(fake: fakes.Fake, factors: pd.DataFrame, seed: int) -> dict[str, Any]:
-    """The study's chain (``analysis.stages``' decisions) with the fake in place of the driver."""
+def full_chain(fake: analytic_response.Response, factors: pd.DataFrame, seed: int) -> dict[str, Any]:
+    """The study's chain (``analysis.study.stages``' decisions) with the fake in place of the driver."""
     pb = _simulate(fake, designs.plackett_burman(factors, base_seed=seed))
     screened = screening.screen(pb, calibrate.RESPONSE, list(factors.index), list(designs.DUMMIES_DEFAULT), 0.05)
     symbols = pb_stage.choose_significant(screened, None, list(factors.index))["value"]
@@ -105,12 +107,12 @@ def full_chain(fake: fakes.Fake, factors: pd.DataFrame, seed: int) -> dict[str, 
 
 
 def sequential(fake_name: str, factors: pd.DataFrame, seed: int, region: str, budget: int = 12) -> dict[str, Any]:
-    """``analysis.calibrate`` with its defaults on ``region``, in a throw-away folder."""
-    fake = fakes.get_fake(fake_name)
-    settings = calibrate.make_settings(factors, TARGET, region=region, budget=budget, seed=seed, backend="fake",
+    """``analysis.study.calibrate`` with its defaults on ``region``, in a throw-away folder."""
+    fake = analytic_response.get_response(fake_name)
+    settings = calibrate.make_settings(factors, TARGET, region=region, budget=budget, seed=seed, backend="analytic",
                                        fake=fake_name)
     with tempfile.TemporaryDirectory() as tmp:
-        r = calibrate.run_calibration(settings, calibrate.fake_simulator(fake_name), Path(tmp) / "cal", factors)
+        r = calibrate.run_calibration(settings, calibrate.analytic_simulator(fake_name), Path(tmp) / "cal", factors)
     point = {s: r["chosen"][s] for s in r["factors"]}
     v = r["verification"]
     return {"n_simulations": r["n_simulations"], "factors": r["factors"], "point": point,
@@ -124,7 +126,7 @@ METHODS = {
     "sequential (bbd)": lambda name, factors, seed: sequential(name, factors, seed, "bbd"),
     "sequential (bbd), budget 9": lambda name, factors, seed: sequential(name, factors, seed, "bbd", 9),
     "sequential (table2)": lambda name, factors, seed: sequential(name, factors, seed, "table2"),
-    "full chain": lambda name, factors, seed: full_chain(fakes.get_fake(name), factors, seed),
+    "full chain": lambda name, factors, seed: full_chain(analytic_response.get_response(name), factors, seed),
 }
 
 
@@ -170,8 +172,8 @@ def markdown(summary: dict[str, dict[str, Any]], command: str, seeds: int, wall_
                      for k in ("true_error_pct", "verify_error_pct", "paper_error_pct")]
             lines.append(f"| {fake_name} | {method} | {s['runs_median']:g}, {s['runs_max']} | "
                          f"{100 * s['chose_EFG']:.0f} % | " + " | ".join(cells) + f" | {s['n_failed']} |")
-    noise = ", ".join(f"{n}: sd {fakes.FAKES[n].noise_sd:g} deg" for n in summary)
-    ceiling = ", ".join(f"{n}: {100 * (2 * stats.norm.cdf(0.2814 * np.sqrt(3) / fakes.FAKES[n].noise_sd) - 1):.0f} %"
+    noise = ", ".join(f"{n}: sd {analytic_response.RESPONSES[n].noise_sd:g} deg" for n in summary)
+    ceiling = ", ".join(f"{n}: {100 * (2 * stats.norm.cdf(0.2814 * np.sqrt(3) / analytic_response.RESPONSES[n].noise_sd) - 1):.0f} %"
                         for n in summary)
     lines += ["", f"Seed-to-seed noise: {noise}. Share of seeds a perfect point would pass with 3 verification "
               f"runs: {ceiling}.", ""]
@@ -182,13 +184,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
     parser.add_argument("--seeds", type=int, default=100, help="seeds per fake and method (default %(default)s)")
-    parser.add_argument("--fakes", default=",".join(fakes.FAKES), help="fakes to use (default %(default)s)")
+    parser.add_argument("--fakes", default=",".join(analytic_response.RESPONSES), help="fakes to use (default %(default)s)")
     parser.add_argument("--out", type=Path, default=OUT_DEFAULT, help="folder of the JSON and Markdown outputs")
     args = parser.parse_args(argv)
     factors = contract.factors()
-    names = [n.strip() for n in args.fakes.split(",")]
+    names = [n.strip() for n in args.analytic_response.split(",")]
     for n in names:
-        fakes.get_fake(n)
+        analytic_response.get_response(n)
     t0 = time.time()
     records: dict[str, dict[str, list[dict[str, Any]]]] = {}
     summary: dict[str, dict[str, Any]] = {}

@@ -142,7 +142,7 @@ def compare(fast: list[dict[str, Any]], paper_folder: Path) -> dict[str, Any]:
 
 def run_both(k: int, span: float, out: Path) -> tuple[list[Path], Path]:
     """K fast runs (driver) and one shortened paper run at the paper point, in this session."""
-    from analysis import driver
+    from analysis.study import driver
     from analysis.stats import designs
     
     factors = contract.factors()

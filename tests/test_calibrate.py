@@ -1,7 +1,7 @@
-"""Sequential calibration (``analysis.calibrate``) on the analytic fakes: accuracy in ≤ 12 runs,
+"""Sequential calibration (``analysis.study.calibrate``) on analytic responses: accuracy in ≤ 12 runs,
 resume, the consistent set, the design-table layout, the driver adapter and bad input.
 
-The fakes and their noise are in ``analysis/fakes.py``; every run's noise is drawn from
+The analytic responses and their noise are in ``analysis/stats/analytic_response.py``; every run's noise is drawn from
 its seed, so each number below is reproducible. Reference fractions come from
 ``benchmarks/bench_calibrate.py`` (results/calibration_benchmark/fake_benchmark.md).
 """
@@ -16,7 +16,8 @@ import pandas as pd
 import pytest
 from scipy import optimize
 
-from analysis import calibrate, driver, fakes
+from analysis.stats import analytic_response
+from analysis.study import calibrate, driver
 from analysis.cli import main
 from analysis.tables import read_factors
 
@@ -25,16 +26,26 @@ TARGET = 28.14
 
 
 def settings(**kw) -> calibrate.Settings:
-    return calibrate.make_settings(FACTORS, kw.pop("target", TARGET), backend="fake", **kw)
+    return calibrate.make_settings(FACTORS, kw.pop("target", TARGET), backend="analytic", **kw)
 
 
 def run(tmp: Path, s: calibrate.Settings, simulator=None) -> dict:
-    return calibrate.run_calibration(s, simulator or calibrate.fake_simulator(s.fake), tmp, FACTORS)
+    return calibrate.run_calibration(s, simulator or calibrate.analytic_simulator(s.fake), tmp, FACTORS)
 
 
 def true_angle(point: dict[str, float], fake: str = "paper") -> float:
     params = {row["name"]: [point.get(sym, row["centre"])] for sym, row in FACTORS.iterrows()}
-    return float(fakes.FAKES[fake].true_angle(pd.DataFrame(params))[0])
+    return float(analytic_response.RESPONSES[fake].true_angle(pd.DataFrame(params))[0])
+
+
+FAKE_REPOSE = f"{sys.executable} {Path(__file__).parent / 'fake_repose.py'}"
+
+
+@pytest.fixture
+def stand_in(monkeypatch):
+    """The command line always runs the study driver: here with its test stand-in for YADE
+    (``tests/fake_repose.py``, angle 30 + 5 x_E + 4 x_G - 2.5 x_D + x_E x_G on Table 2's coding)."""
+    monkeypatch.setenv(driver.COMMAND_ENV, FAKE_REPOSE)
 
 
 def run_cli(capsys, *args: str) -> tuple[int, str, str]:
@@ -59,11 +70,11 @@ def run_cli(capsys, *args: str) -> tuple[int, str, str]:
     (0.25, 16, 0.7, 0.75),
 ])
 def test_reaches_target_within_budget_on_most_seeds(tmp_path, noise_sd, n_seeds, min_reached, min_true):
-    fake = fakes.FAKES["paper"]
+    fake = analytic_response.RESPONSES["paper"]
     reached, true_ok = [], []
     for seed in range(n_seeds):
         r = run(tmp_path / str(seed), settings(seed=seed, noise_sd=noise_sd),
-                lambda rows: fakes.simulate(fake, rows, noise_sd))
+                lambda rows: analytic_response.simulate(fake, rows, noise_sd))
         assert r["n_simulations"] <= 12
         assert r["n_verify"] == 3 and len(r["verification"]["angles_deg"]) == 3
         point = {s: r["chosen"][s] for s in r["factors"]}
@@ -77,7 +88,7 @@ def test_reaches_target_within_budget_on_most_seeds(tmp_path, noise_sd, n_seeds,
 
 def test_resume_after_interruption_repeats_no_run(tmp_path):
     calls: list[str] = []
-    fake = calibrate.fake_simulator("paper")
+    fake = calibrate.analytic_simulator("paper")
 
     class Killed(Exception):
         pass
@@ -164,8 +175,9 @@ def test_design_tables_follow_the_designs_layout(tmp_path):
     assert [h["phase"] for h in r["history"]] == ["initial", "sequential", "sequential", "sequential", "verify"]
 
 
-def test_cli_json_contract(tmp_path, capsys):
-    code, out, err = run_cli(capsys, "--target", "28.14", "--out", str(tmp_path / "c"), "--backend", "fake",
+def test_cli_json_contract(tmp_path, capsys, stand_in):
+    # Table 2's region: the stand-in's 28.14 deg lies inside it, not inside the BBD one.
+    code, out, err = run_cli(capsys, "--target", "28.14", "--out", str(tmp_path / "c"), "--region", "table2",
                              "--seed", "2", "--json")
     assert code == 0, err
     r = json.loads(out)
@@ -177,7 +189,7 @@ def test_cli_json_contract(tmp_path, capsys):
     assert set(r["consistent_set"]["extent"]) == {"E", "F", "G"}
     lo, hi = r["interval_mean_deg"]
     assert lo < r["predicted_deg"] < hi
-    code, out, err = run_cli(capsys, "--target", "28.14", "--out", str(tmp_path / "c"), "--backend", "fake",
+    code, out, err = run_cli(capsys, "--target", "28.14", "--out", str(tmp_path / "c"), "--region", "table2",
                              "--seed", "2")
     assert code == 0 and "reached:" in out and "consistent set" in out
 
@@ -188,7 +200,7 @@ def test_driver_backend_runs_through_the_study_driver_and_resumes(tmp_path, monk
     # Table 2, noise sd 0.2 deg): 28.14 deg lies inside Table 2's region, not the BBD one.
     # E and G only, 4 initial + 1 sequential + 2 verification runs, to keep it short.
     events = tmp_path / "events.log"
-    monkeypatch.setenv(driver.COMMAND_ENV, f"{sys.executable} {Path(__file__).parent / 'fake_repose.py'}")
+    monkeypatch.setenv(driver.COMMAND_ENV, FAKE_REPOSE)
     monkeypatch.setenv("FAKE_REPOSE_LOG", str(events))
     s = calibrate.make_settings(FACTORS, TARGET, ["E", "G"], region="table2", budget=7, n_verify=2, noise_sd=0.2,
                                 seed=3, backend="driver", profile="tiny")
@@ -223,20 +235,22 @@ def test_driver_backend_runs_through_the_study_driver_and_resumes(tmp_path, monk
     (["--target", "28.14", "--region", "A=0.2:0.3"], "A is not calibrated"),
     (["--target", "28.14", "--region", "E=0.2"], "not SYMBOL=LOW:HIGH"),
     (["--target", "28.14", "--fixed", "E=0.3"], "E is calibrated"),
-    (["--target", "28.14", "--profile", "fast"], "only the driver backend"),
+    (["--target", "28.14", "--profile", "nonesuch"], "--profile: 'nonesuch' is unknown"),
 ])
-def test_bad_input_is_one_clear_line(tmp_path, capsys, args, message):
-    code, out, err = run_cli(capsys, *args, "--out", str(tmp_path / "c"), "--backend", "fake")
+def test_bad_input_is_one_clear_line(tmp_path, capsys, stand_in, args, message):
+    code, out, err = run_cli(capsys, *args, "--out", str(tmp_path / "c"))
     assert code == 2
-    assert err.startswith("error: ") and message in err and err.count("\n") == 1, err
+    ran = "out of reach" in message  # the driver's summary of each batch comes first, on stderr
+    error = err.splitlines()[-1] if ran else err
+    assert error.startswith("error: ") and message in error and error.count("\n") == (0 if ran else 1), err
 
 
-def test_resume_with_other_settings_or_foreign_folder_is_refused(tmp_path, capsys):
+def test_resume_with_other_settings_or_foreign_folder_is_refused(tmp_path, capsys, stand_in):
     out = tmp_path / "c"
-    assert run_cli(capsys, "--target", "28.14", "--out", str(out), "--backend", "fake", "--budget", "10")[0] == 0
-    code, _, err = run_cli(capsys, "--target", "28.14", "--out", str(out), "--backend", "fake")
+    assert run_cli(capsys, "--target", "28.14", "--out", str(out), "--region", "table2", "--budget", "10")[0] == 0
+    code, _, err = run_cli(capsys, "--target", "28.14", "--out", str(out), "--region", "table2")
     assert code == 2 and "other settings (budget: 10 -> 12)" in err
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "notes.txt").write_text("x")
-    code, _, err = run_cli(capsys, "--target", "28.14", "--out", str(tmp_path / "other"), "--backend", "fake")
+    code, _, err = run_cli(capsys, "--target", "28.14", "--out", str(tmp_path / "other"))
     assert code == 2 and "not a calibration folder" in err

@@ -20,7 +20,7 @@ import pandas as pd
 import pytest
 from scipy import optimize
 
-from analysis import driver
+from analysis.study import driver
 from analysis.cli import main
 from analysis.paths import PB_CSV, RUN_ALL
 from analysis.tables import read_factors
@@ -187,7 +187,7 @@ def test_run_all_help_lists_the_options():
 
 
 def test_box_behnken_levels_stay_inside_the_allowed_ranges():
-    from analysis.stages.bbd import levels
+    from analysis.study.stages.bbd import levels
 
     # Best step 1 of a 3-step path: one step down would put G (mu_r_qq) at -0.02.
     steepest = {"factors": ["E", "G"], "parameters": ["mu_s_qq", "mu_r_qq"], "best_step": 1, "steps": 3,

@@ -16,7 +16,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from analysis import driver
+from analysis.study import driver
 
 
 def stage(env: dict[str, str], *args: str) -> subprocess.CompletedProcess:

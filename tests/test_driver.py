@@ -18,7 +18,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from analysis import driver
+from analysis.study import driver
 from analysis.cli import main
 from analysis.paths import PB_CSV
 from tests.yaderun import listening_sockets
@@ -308,3 +308,15 @@ def test_dask_local_cluster_same_folders_resume_and_failures(fake, tmp_path, mon
     assert result.ran == 1 and not result.failed
     resp = pd.read_csv(out / "responses.csv")
     assert (resp["status"] == "ok").all() and len(resp) == 5
+
+
+def test_run_script_kills_the_process_group_at_its_time_limit(tmp_path: Path) -> None:
+    # The runner of every simulation that is not a design row (the virtual bench tests):
+    # its child and grandchild die at the limit, as a row's run does.
+    marker = tmp_path / "survived"
+    cmd = ["sh", "-c", f"(sleep 3; touch {marker}) & echo started; sleep 30"]
+    cp = driver.run_script(cmd, timeout_s=0.5)
+    assert cp.returncode == -9 and cp.stdout.startswith("started") and "wall-time limit" in cp.stderr
+    time.sleep(3.5)
+    assert not marker.exists()
+    assert driver.run_script(["sh", "-c", "echo out; echo err >&2; exit 3"]).returncode == 3

@@ -1,6 +1,6 @@
 """The extension's inputs from the bench tests: line fit, inversion, resume, fallbacks, the bench table.
 
-The bench runs are replaced here by a stand-in for ``subprocess.run`` that answers each
+The bench runs are replaced here by a stand-in for ``driver.run_script`` that answers each
 bench_tests.py command line with a planted linear relation in bench_tests.py's JSON
 format (this test says so: the simulator is not run); everything else -- the command
 line, ``inputs.json``, reuse of finished files, atomic writes -- is the real code.  The
@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis import extension
+from analysis.study import extension
 from analysis.errors import InputError
 from analysis.paths import MEASURED_CSV
 
@@ -26,7 +26,7 @@ BASE = {"poisson_quinoa": 0.25, "poisson_pla": 0.36, "restitution_qq": 0.347, "r
 
 
 class FakeBench:
-    """Stand-in for subprocess.run: model coefficient = a + b * input per (test, pair), planted.
+    """Stand-in for driver.run_script: model coefficient = a + b * input per (test, pair), planted.
 
     ``direct``: direct collisions per drop run (the drop statistic of the lab's way);
     ``none_at``: input levels at which no repeat shows the motion; ``factor``: per
@@ -65,7 +65,7 @@ PLANTED = {("rolling", "qp"): (0.05, 0.8), ("drop", "qp"): (0.0, 0.9)}
 
 
 def derive(tmp_path: Path, monkeypatch, fake: FakeBench, base: dict = BASE, spheres: int = 12) -> dict:
-    monkeypatch.setattr(extension.subprocess, "run", fake)
+    monkeypatch.setattr(extension.driver, "run_script", fake)
     return extension.derive(tmp_path, MEASURED_CSV, spheres, "tiny", 2, base)
 
 
@@ -140,7 +140,7 @@ def test_an_input_below_its_bound_is_clamped_and_flagged(tmp_path: Path, monkeyp
 
 
 def test_a_failed_bench_run_is_an_error_that_names_it(tmp_path: Path, monkeypatch) -> None:
-    monkeypatch.setattr(extension.subprocess, "run",
+    monkeypatch.setattr(extension.driver, "run_script",
                         lambda cmd, **kw: subprocess.CompletedProcess(cmd, 3, stdout="", stderr="segfault"))
     with pytest.raises(RuntimeError, match="failed \\(exit 3\\): segfault"):
         extension.derive(tmp_path, MEASURED_CSV, 12, "tiny", 1, BASE)
@@ -150,7 +150,7 @@ def test_a_failed_bench_run_is_an_error_that_names_it(tmp_path: Path, monkeypatc
 def test_bench_check_tabulates_each_variant_beside_the_measurement(tmp_path: Path, monkeypatch) -> None:
     # planted: the 6-sphere grain shows twice its input, the 12-sphere one its input
     fake = FakeBench({}, direct={"qp": 4, "qq": 0}, factor={6: 2.0, 12: 1.0})
-    monkeypatch.setattr(extension.subprocess, "run", fake)
+    monkeypatch.setattr(extension.driver, "run_script", fake)
     ext = dict(BASE, mu_r_qp=0.1)
     check = extension.bench_check(tmp_path, MEASURED_CSV, "tiny", 1, {"measured": (6, BASE), "extended": (12, ext)})
     rows = {(r["test"], r["pair"]): r for r in check["rows"]}

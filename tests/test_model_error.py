@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis import model_error as M
+from analysis.study import model_error as M
 from analysis.errors import InputError
 
 

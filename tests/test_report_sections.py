@@ -59,7 +59,7 @@ def profiles(projected: bool) -> dict:
 
 
 def calibration() -> dict:
-    """A calibration.json with the keys of ``analysis.calibrate.report``."""
+    """A calibration.json with the keys of ``analysis.study.calibrate.report``."""
     return {
         "target": 28.14, "tolerance_pct": 1.0, "factors": ["E", "F", "G"],
         "region": {"E": [0.2, 0.4], "F": [0.31, 0.45], "G": [0.04, 0.1]}, "fixed": {},

@@ -28,12 +28,9 @@ folder only, and each naming the command that makes a missing file ("not run yet
 from __future__ import annotations
 
 import argparse
-import functools
-import importlib.util
 import json
 import math
 import re
-import sys
 import time
 from pathlib import Path
 from typing import Any, Sequence
@@ -43,8 +40,9 @@ import pandas as pd
 
 from analysis import contract
 from analysis.measured import load_measured, lookup
-from analysis.paths import BENCHMARKS, ROOT
-from analysis.stages.common import RESPONSE, STAGES, add_common, measured_angle, stage_dir, write_text
+from analysis.paths import ROOT
+from analysis.study import fidelity
+from analysis.study.stages.common import RESPONSE, STAGES, add_common, measured_angle, stage_dir, write_text
 
 PAPER, MEASURED_OF = contract.PAPER, contract.MEASURED_OF  # the paper's reference values
 
@@ -354,7 +352,6 @@ def differences(study: dict, factors: pd.DataFrame) -> list[str]:
 
 # ---------------------------------------------------------------- side studies
 
-FIDELITY_SCRIPT: Path = BENCHMARKS / "fidelity.py"
 # bench_profiles.py's figures: label of each (its FIGURES, in its order); others are shown by key.
 PROFILE_FIGURES: dict[str, str] = {
     "wall_time_s": "wall time [s]", "steps_per_s": "steps per second", "simulated_time_s": "simulated time [s]",
@@ -460,29 +457,15 @@ def include_markdown(path: Path, shift: int = 2) -> list[str]:
     return out
 
 
-@functools.lru_cache(maxsize=1)
 def fidelity_studies() -> dict[str, tuple[str, str]]:
-    """Each fidelity study's title and reference group, from ``benchmarks/fidelity.py``'s ``STUDIES``.
-
-    The script is imported by path (it imports ``analysis`` and scipy, no YADE). When it
-    cannot be imported the report still shows the tables, without titles.
+    """Each fidelity study's title and reference group, from :data:`analysis.study.fidelity.STUDIES`.
 
     Returns
     -------
     dict
-        ``{study: (doc, reference group)}``; empty if the script cannot be imported.
+        ``{study: (doc, reference group)}``.
     """
-    try:
-        spec = importlib.util.spec_from_file_location("_report_fidelity", FIDELITY_SCRIPT)
-        if spec is None or spec.loader is None:
-            return {}
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[spec.name] = module  # its dataclasses look their module up there
-        spec.loader.exec_module(module)
-        return {name: (st.doc, st.reference) for name, st in module.STUDIES.items()}
-    except Exception:  # noqa: BLE001 -- a broken benchmark script must not stop the report
-        sys.modules.pop("_report_fidelity", None)
-        return {}
+    return {name: (st.doc, st.reference) for name, st in fidelity.STUDIES.items()}
 
 
 def _largest_difference(sub: pd.DataFrame, reference: str | None) -> str:

@@ -10,15 +10,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from analysis import driver
+from analysis.study import driver
 from analysis.errors import InputError
+from analysis.fileio import write_if_changed
 from analysis.measured import load_measured, lookup
 from analysis.paths import RESULTS
 from analysis.tables import jsonable
@@ -62,12 +62,7 @@ def target_of(args: argparse.Namespace) -> float:
 
 def write_text(path: Path, text: str) -> None:
     """Write atomically, and only if the content changes (a rerun leaves files untouched)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if path.exists() and path.read_text(encoding="utf-8") == text:
-        return
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    write_if_changed(path, text)
 
 
 def write_json(path: Path, obj: Any) -> None:

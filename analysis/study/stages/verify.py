@@ -26,7 +26,7 @@ import numpy as np
 from analysis import contract, figures
 from analysis.stats import verification
 from analysis.stats.designs import verification as verification_design
-from analysis.stages.common import (RESPONSE, add_common, read_json, run_stage_design, stage_dir,
+from analysis.study.stages.common import (RESPONSE, add_common, read_json, run_stage_design, stage_dir,
                                     target_of, write_json)
 
 

@@ -78,6 +78,7 @@ from analysis import contract
 from analysis.contract import RESULT_COLUMNS
 from analysis.stats.designs import DUMMIES_DEFAULT
 from analysis.errors import InputError
+from analysis.fileio import atomic_write
 from analysis.paths import FACTORS_CSV, REPOSE_SCRIPT, YADE_PYTHON
 from analysis.tables import SYMBOL_RE, numeric_column, read_table, require_columns
 
@@ -328,26 +329,22 @@ def supersede(folder: Path) -> Path:
     return target
 
 
-def atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file beside it (safe across threads)."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{threading.get_ident()}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-
-
 # Process groups of the runs in flight here, killed if the driver is interrupted.
 _RUNNING: dict[int, subprocess.Popen] = {}
 _RUNNING_LOCK = threading.Lock()
 
 
-def _launch(cmd: list[str], log: IO[str], env: dict[str, str], lock_fd: int) -> subprocess.Popen:
+def _launch(cmd: list[str], log: IO[str] | int, env: dict[str, str], lock_fd: int | None,
+            stdout: IO[str] | int | None = None) -> subprocess.Popen:
     # Own session: a timeout kills the whole group. setpriv's parent-death signal kills the
     # run if the driver itself dies (SIGKILL included), so no orphan writes into a folder
     # that the next driver resumes; the inherited folder lock covers what remains (a Dask
     # task abandoned by its client).
     prefix = ["setpriv", "--pdeathsig", "KILL", "--"] if shutil.which("setpriv") else []
-    proc = subprocess.Popen(prefix + cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                            env=env, start_new_session=True, pass_fds=(lock_fd,))
+    proc = subprocess.Popen(prefix + cmd, stdout=log if stdout is None else stdout,
+                            stderr=subprocess.STDOUT if stdout is None else log, stdin=subprocess.DEVNULL,
+                            env=env, start_new_session=True, pass_fds=() if lock_fd is None else (lock_fd,),
+                            text=True)
     with _RUNNING_LOCK:
         _RUNNING[proc.pid] = proc
     return proc
@@ -494,6 +491,60 @@ def _execute(spec: RunSpec, lock_fd: int) -> dict[str, Any]:
         log.write(f"[driver {time.strftime('%Y-%m-%d %H:%M:%S')}] end: {status}"
                   f"{' (' + failure + ')' if failure else ''}, {wall:.1f} s\n")
     return {"status": status, "failure": failure, "result": result, "wall_s": wall}
+
+
+# -- a YADE script that is not a design row ---------------------------------------------
+
+def run_script(cmd: list[str], *, timeout_s: float | None = None, threads: int = 1) -> subprocess.CompletedProcess:
+    """Run one YADE script that is not a design row (e.g. a virtual bench test) under the driver's protections.
+
+    Like a row's run, the process gets its own session (a timeout kills the whole group),
+    dies with the driver (``setpriv --pdeathsig``), is killed by :func:`kill_running` when
+    the driver is interrupted, and runs with ``OMP_NUM_THREADS=threads``.
+
+    Parameters
+    ----------
+    cmd
+        The command, e.g. ``[YADE_PYTHON, yade_scripts/bench_tests.py, "drop", ...]``.
+    timeout_s
+        Wall-time limit [s]; ``None``: none.
+    threads
+        YADE threads of the process.
+
+    Returns
+    -------
+    subprocess.CompletedProcess
+        ``returncode`` (negative: killed by that signal; ``-9`` after a timeout), ``stdout``
+        and ``stderr`` as text.
+    """
+    env = {**os.environ, "OMP_NUM_THREADS": str(threads)}
+    proc = _launch(list(cmd), subprocess.PIPE, env, None, stdout=subprocess.PIPE)
+    try:
+        out, err = proc.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        out, err = proc.communicate()
+        err += f"\n[driver] wall-time limit exceeded: killed after {timeout_s:g} s\n"
+    finally:
+        _forget(proc)
+    return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
+
+
+def map_runs(function: Callable[[Any], Any], items: Iterable[Any], workers: int) -> list[Any]:
+    """``[function(item) for item in items]``, ``workers`` at a time, in the items' order.
+
+    The thread pool of every simulation that is not a design row: an exception or Ctrl-C
+    starts nothing new and kills the processes in flight (:func:`kill_running`), as for rows.
+    """
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        futures = [pool.submit(function, item) for item in items]
+        try:
+            return [f.result() for f in futures]
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            kill_running()
+            raise
 
 
 # -- the whole design ---------------------------------------------------------------------

@@ -1,6 +1,11 @@
-"""Analytic stand-ins for the repose simulation, for tests and benchmarks (no YADE).
+"""Analytic repose-angle responses: the ground truth of the many-seed benchmark of calibration methods.
 
-Each fake maps a table of parameter rows (actual units, columns named as in
+Not a simulator and not a test fake: ``benchmarks/bench_calibrate.py`` compares the
+sequential calibration with the paper's 37-run chain over 100 seeds on responses whose
+true answer is known, which real runs cannot give; tests use them for the same reason.
+The study itself never runs them (``calibrate`` has no option that selects one).
+
+Each response maps a table of parameter rows (actual units, columns named as in
 ``doe_tables/factors.csv``: ``poisson_quinoa`` … ``mu_r_qp``, plus ``seed``) to a
 repose angle in degrees: a noise-free response ``true_angle`` plus Gaussian
 seed-to-seed noise drawn from ``np.random.default_rng(seed)`` of the row, so a
@@ -34,6 +39,8 @@ import pandas as pd
 from analysis import contract
 from analysis.errors import InputError
 
+__all__ = ["Response", "RESPONSES", "get_response", "simulate", "paper_angle", "saturating_angle"]
+
 # Half of the paper's Table 4 effects of the screened-out factors, per coded unit
 # of Table 2 (low/high of factors.csv): small but present, as in the paper.
 _OTHERS_PAPER: dict[str, float] = {
@@ -61,7 +68,7 @@ def _others(params: pd.DataFrame, coef: dict[str, float]) -> np.ndarray:
 
 
 def paper_angle(params: pd.DataFrame) -> np.ndarray:
-    """Noise-free angle of the ``paper`` fake (module docstring), degrees."""
+    """Noise-free angle of the ``paper`` response (module docstring), degrees."""
     e = params["mu_s_qq"].to_numpy(dtype=float)
     f = params["mu_s_qp"].to_numpy(dtype=float)
     g = params["mu_r_qq"].to_numpy(dtype=float)
@@ -75,7 +82,7 @@ def paper_angle(params: pd.DataFrame) -> np.ndarray:
 
 
 def saturating_angle(params: pd.DataFrame) -> np.ndarray:
-    """Noise-free angle of the ``saturating`` fake (module docstring), degrees."""
+    """Noise-free angle of the ``saturating`` response (module docstring), degrees."""
     e = params["mu_s_qq"].to_numpy(dtype=float) - 0.10
     f = params["mu_s_qp"].to_numpy(dtype=float) - 0.25
     g = params["mu_r_qq"].to_numpy(dtype=float) - 0.02
@@ -84,47 +91,47 @@ def saturating_angle(params: pd.DataFrame) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class Fake:
+class Response:
     """A noise-free response and the sd of its seed-to-seed noise (degrees)."""
 
     true_angle: Callable[[pd.DataFrame], np.ndarray]
     noise_sd: float
 
 
-FAKES: dict[str, Fake] = {
-    "paper": Fake(paper_angle, 0.5),
-    "saturating": Fake(saturating_angle, 0.8),
+RESPONSES: dict[str, Response] = {
+    "paper": Response(paper_angle, 0.5),
+    "saturating": Response(saturating_angle, 0.8),
 }
 
 
-def get_fake(name: str) -> Fake:
-    """The fake called ``name`` (``paper`` or ``saturating``)."""
-    if name not in FAKES:
-        raise InputError(f"--fake: unknown fake {name!r}; allowed are {', '.join(FAKES)}")
-    return FAKES[name]
+def get_response(name: str) -> Response:
+    """The analytic response called ``name`` (``paper`` or ``saturating``)."""
+    if name not in RESPONSES:
+        raise InputError(f"unknown analytic response {name!r}; allowed are {', '.join(RESPONSES)}")
+    return RESPONSES[name]
 
 
-def simulate(fake: Fake, rows: pd.DataFrame, noise_sd: float | None = None) -> pd.DataFrame:
-    """Responses of the fake for design rows, one per row.
+def simulate(response: Response, rows: pd.DataFrame, noise_sd: float | None = None) -> pd.DataFrame:
+    """The analytic response at design rows, one angle per row, with seeded noise.
 
     Parameters
     ----------
-    fake
-        The fake response.
+    response
+        The analytic response.
     rows
         Design rows: every parameter column of the factors table, ``seed`` and ``run_id``.
     noise_sd
-        Seed-to-seed sd in degrees (default the fake's own).
+        Seed-to-seed sd in degrees (default the response's own).
 
     Returns
     -------
     pandas.DataFrame
         ``run_id``, ``status`` (always ``ok``) and ``angle_height_deg`` (degrees).
     """
-    sd = fake.noise_sd if noise_sd is None else noise_sd
+    sd = response.noise_sd if noise_sd is None else noise_sd
     noise = np.array([np.random.default_rng(int(s)).normal(0.0, sd) for s in rows["seed"]])
     return pd.DataFrame({
         "run_id": rows["run_id"].to_numpy(),
         "status": "ok",
-        "angle_height_deg": fake.true_angle(rows) + noise,
+        "angle_height_deg": response.true_angle(rows) + noise,
     })

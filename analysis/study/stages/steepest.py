@@ -28,7 +28,7 @@ import pandas as pd
 from analysis import contract, figures
 from analysis.stats.designs import steepest_ascent
 from analysis.errors import InputError
-from analysis.stages.common import (RESPONSE, StageFailed, add_common, announce, decision, ok_rows, read_json,
+from analysis.study.stages.common import (RESPONSE, StageFailed, add_common, announce, decision, ok_rows, read_json,
                                     run_stage_design, stage_dir, target_of, write_json)
 from analysis.tables import parse_assignments
 

@@ -21,7 +21,7 @@ from analysis import contract, figures
 from analysis.stats import screening
 from analysis.stats.designs import DUMMIES_DEFAULT, plackett_burman
 from analysis.errors import InputError
-from analysis.stages.common import (RESPONSE, add_common, announce, decision, run_stage_design, stage_dir,
+from analysis.study.stages.common import (RESPONSE, add_common, announce, decision, run_stage_design, stage_dir,
                                     write_json, write_text)
 from analysis.tables import parse_list
 
@@ -43,7 +43,7 @@ def choose_significant(result: dict, override: list[str] | None, factors: list[s
     Returns
     -------
     dict
-        A decision record (:func:`analysis.stages.common.decision`); ``value`` sorted
+        A decision record (:func:`analysis.study.stages.common.decision`); ``value`` sorted
         by symbol.
     """
     eff = result["effects"]

@@ -9,7 +9,7 @@ cost of a full-size run), where many seeds are affordable but only the shifts be
 variants are compared.
 ``python -m analysis model-error summary [--results DIR] [--json]`` compares the variants.
 ``python -m analysis model-error derive [--spheres N] [--profile NAME] [--workers K]`` derives
-the extension's inputs from the virtual bench tests (``analysis/extension.py``) and
+the extension's inputs from the virtual bench tests (``analysis/study/extension.py``) and
 writes ``DIR/model_error/extension.json``; ``python -m analysis model-error bench`` runs every
 bench test on the measured and the extended model and writes ``DIR/model_error/bench.md``.
 
@@ -59,7 +59,8 @@ import pandas as pd
 import statsmodels.formula.api as smf
 from scipy import stats
 
-from analysis import contract, driver, extension
+from analysis import contract
+from analysis.study import driver, extension
 from analysis.stats import designs
 from analysis.errors import InputError
 from analysis.measured import load_measured, lookup

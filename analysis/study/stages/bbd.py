@@ -27,7 +27,7 @@ from analysis import contract, figures
 from analysis.stats import rsm
 from analysis.stats.designs import box_behnken
 from analysis.errors import InputError
-from analysis.stages.common import (RESPONSE, add_common, announce, decision, read_csv, read_json,
+from analysis.study.stages.common import (RESPONSE, add_common, announce, decision, read_csv, read_json,
                                     run_stage_design, stage_dir, target_of, write_json)
 from analysis.tables import parse_assignments
 

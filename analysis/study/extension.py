@@ -44,18 +44,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from analysis.driver import atomic_write
 from analysis.errors import InputError
+from analysis.study import driver
+from analysis.fileio import atomic_write
 from analysis.measured import load_measured, lookup
 from analysis.paths import YADE_PYTHON, YADE_SCRIPTS
 
@@ -217,7 +215,7 @@ def run_job(job: Job, inputs_file: Path, spheres: int, profile: str, inputs: dic
            "--params", str(inputs_file), "--profile", profile, "--set", f"grain_spheres={spheres}"]
     if job.input_name:
         cmd += ["--set", f"{job.input_name}={job.value}"]
-    cp = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
+    cp = driver.run_script(cmd, threads=1)
     lines = [s for s in cp.stdout.splitlines() if s.startswith("{")]
     if cp.returncode != 0 or not lines:
         raise RuntimeError(f"bench run {job.name} failed (exit {cp.returncode}): {cp.stderr[-1500:]}")
@@ -297,8 +295,7 @@ def derive(results: Path, measured_csv: Path, spheres: int, profile: str, worker
     """
     inputs_file = write_inputs(results / "model_error" / "derive" / f"n{spheres}", base_factors, profile)
     todo = jobs()
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        files = list(pool.map(lambda j: run_job(j, inputs_file, spheres, profile, base_factors), todo))
+    files = driver.map_runs(lambda j: run_job(j, inputs_file, spheres, profile, base_factors), todo, workers)
     out = {j.name: json.loads(f.read_text(encoding="utf-8")) for j, f in zip(todo, files)}
     measured = load_measured(measured_csv)
     factors = dict(base_factors)
@@ -347,8 +344,7 @@ def bench_check(results: Path, measured_csv: Path, profile: str, workers: int,
         for test, pair in BENCH:
             todo.append((Job(f"{test}_{pair}", test, pair, None, math.nan, CHECK_REPEATS[test]),
                          inputs_file, inputs, spheres, name))
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        files = list(pool.map(lambda t: run_job(t[0], t[1], t[3], profile, t[2]), todo))
+    files = driver.map_runs(lambda t: run_job(t[0], t[1], t[3], profile, t[2]), todo, workers)
     rows = []
     for test, pair in BENCH:
         quantity, mpair = BENCH[(test, pair)]

@@ -2,7 +2,7 @@
 
 ``python -m analysis calibrate --target 28.14 --out DIR [--factors E,F,G] [--region bbd|table2|E=LO:HI,...]
 [--fixed A=0.25,...] [--budget 12] [--initial N] [--verify-runs 3] [--noise-sd 0.5] [--target-sd SD]
-[--backend driver|fake] [--fake paper|saturating] [--profile NAME] [--seed N] [--json]``
+[--profile NAME] [--seed N] [--json]``
 
 Method
     1. *Initial design*: ``--initial`` runs (default max(k + 2, 2k): 6 for the three
@@ -28,7 +28,7 @@ Method
        its per-factor extent, its share of the region, and a sample of points
        (``consistent_set.csv``).
 
-How it compares with the paper's 37-run chain on analytic fakes, over 100 seeds:
+How it compares with the paper's 37-run chain on analytic responses, over 100 seeds:
 ``benchmarks/bench_calibrate.py`` (``results/calibration_benchmark/fake_benchmark.md``).
 
 A target the region cannot produce stops the calibration with an error once the
@@ -68,19 +68,19 @@ result). Proposals depend only on the runs and on ``--seed``, so a resumed calib
 ends where an uninterrupted one would. A failed run counts against the budget and is
 left out of the surrogate.
 
-Backends
-    ``driver`` (default): the study driver, ``python -m analysis run DESIGN.csv --out
-    DIR/runs [--profile NAME]`` per batch (``analysis/driver.py``: one process per run,
-    one per core), which writes ``DIR/runs/responses.csv`` and a folder per run.
-    ``fake``: an analytic response with seeded noise (``analysis.fakes``), for tests,
-    benchmarks and trying the command; ``--fake`` picks it.
+Simulations
+    Every batch goes through the study driver (``analysis.study.driver.run_design``, in
+    this process: one YADE process per run, one per core, with its locks, time limits and
+    kill-on-exit), on ``DIR/runs`` with ``--profile``; it writes ``DIR/runs/responses.csv``
+    and a folder per run. ``run_calibration`` takes any :data:`Simulator`: the many-seed
+    benchmark (``benchmarks/bench_calibrate.py``) passes the analytic responses of
+    ``analysis.stats.analytic_response`` (backend ``analytic``, which the command line
+    does not offer).
 """
 from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
 import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -91,13 +91,16 @@ import pandas as pd
 from scipy import optimize, stats
 from scipy.stats import qmc
 
-from analysis import contract, fakes
+from analysis import contract
+from analysis.stats import analytic_response
 from analysis.stats.designs import derive_seeds
 from analysis.errors import InputError
+from analysis.fileio import atomic_write
 from analysis.stats.gp import GaussianProcess
-from analysis.paths import FACTORS_CSV, ROOT
+from analysis.paths import FACTORS_CSV
 from analysis.tables import jsonable, parse_assignments, parse_list, print_json, read_table
 from analysis.stats.verification import verify_values
+from analysis.study import driver
 
 # Simulator: design rows (actual parameter columns by name, run_id, seed) ->
 # run_id, status ("ok"/"failed") and angle_height_deg (degrees), one row per run.
@@ -111,7 +114,7 @@ N_CANDIDATES = 1024  # quasi-random points of the region on which the surrogate 
 N_SET_CANDIDATES = 4096  # ... and on which the consistent set is mapped
 N_SAMPLE = 100  # points of the consistent set written out
 ACTUAL_DECIMALS = 5  # proposals are rounded to this many decimals in actual units
-BACKENDS: tuple[str, ...] = ("driver", "fake")
+BACKENDS: tuple[str, ...] = ("driver", "analytic")
 # Columns a calibration adds to the design-table layout (the driver accepts only that layout).
 PROPOSAL_COLUMNS: tuple[str, ...] = ("batch", "phase", "predicted_deg", "predicted_sd_deg")
 
@@ -145,7 +148,9 @@ class Settings:
     seed
         Base of the run seeds and of the proposals' random numbers.
     backend, fake, profile
-        How runs are simulated (see the module docstring).
+        How runs are simulated (see the module docstring): ``driver`` with a profile, or
+        ``analytic`` with the name of the analytic response in ``fake`` (the key keeps its
+        old name so that ``settings.json`` of finished calibrations still matches).
     """
 
     target: float
@@ -220,7 +225,7 @@ def make_settings(
         ``target_sd`` to ``tolerance_pct`` % of the target (the paper gives no spread of
         its 10 measurements).
     fake
-        Name of the analytic fake, used with ``backend="fake"`` only.
+        Name of the analytic response, used with ``backend="analytic"`` only.
 
     Returns
     -------
@@ -266,15 +271,15 @@ def make_settings(
         raise InputError(f"--seed: {seed} is negative; give a non-negative integer")
     if backend not in BACKENDS:
         raise InputError(f"--backend: {backend!r}; allowed are {', '.join(BACKENDS)}")
-    if backend == "fake":
-        fakes.get_fake(fake)
+    if backend == "analytic":
+        analytic_response.get_response(fake)
         if profile is not None:
             raise InputError("--profile: only the driver backend runs profiles")
     elif profile is not None and profile not in driver_profiles():
         raise InputError(f"--profile: {profile!r} is unknown; allowed are {', '.join(driver_profiles())}")
     return Settings(float(target), tuple(factors), tuple(low), tuple(high), fixed_all, budget, n_initial, n_verify,
                     float(noise_sd), float(target_sd), float(tolerance_pct), float(level), seed, backend,
-                    fake if backend == "fake" else None, profile)
+                    fake if backend == "analytic" else None, profile)
 
 
 def _region(factors_table: pd.DataFrame, factors: list[str], spec: str) -> tuple[list[float], list[float]]:
@@ -476,9 +481,8 @@ def consistent_mask(gp: GaussianProcess, points: np.ndarray, target: float, targ
 # ---------------------------------------------------------------- the loop
 
 def _write_atomic(df: pd.DataFrame, path: Path) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    df.to_csv(tmp, index=False, float_format="%.10g")
-    os.replace(tmp, path)
+    """A table as CSV (``%.10g`` numbers), atomically."""
+    atomic_write(path, df.to_csv(index=False, float_format="%.10g"))
 
 
 def _prepare(settings: Settings, out: Path) -> None:
@@ -496,9 +500,7 @@ def _prepare(settings: Settings, out: Path) -> None:
     if out.exists() and any(out.iterdir()):
         raise InputError(f"{out}: exists and is not a calibration folder (no settings.json); give a new --out")
     out.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name("settings.json.tmp")
-    tmp.write_text(json.dumps(settings.to_json(), indent=2) + "\n")
-    os.replace(tmp, path)
+    atomic_write(path, json.dumps(settings.to_json(), indent=2) + "\n")
 
 
 def _next_batch(settings: Settings, factors_table: pd.DataFrame, runs: pd.DataFrame, batch: int,
@@ -590,9 +592,7 @@ def run_calibration(settings: Settings, simulator: Simulator, out: Path,
     _write_atomic(sample, out / "consistent_set.csv")
     result["files"] = {name: str(out / name) for name in
                        ("settings.json", "responses.csv", "consistent_set.csv", "calibration.json")}
-    tmp = out / "calibration.json.tmp"
-    tmp.write_text(json.dumps(jsonable(result), indent=2, allow_nan=False) + "\n")
-    os.replace(tmp, out / "calibration.json")
+    atomic_write(out / "calibration.json", json.dumps(jsonable(result), indent=2, allow_nan=False) + "\n")
     return result
 
 
@@ -708,10 +708,10 @@ class BackendError(InputError):
     """The simulator failed or answered out of contract; the command line reports it in one line (exit 2)."""
 
 
-def fake_simulator(name: str) -> Simulator:
-    """The analytic fake ``name`` of :mod:`analysis.fakes` as a :data:`Simulator`."""
-    fake = fakes.get_fake(name)
-    return lambda rows: fakes.simulate(fake, rows)
+def analytic_simulator(name: str) -> Simulator:
+    """The analytic response ``name`` of :mod:`analysis.stats.analytic_response` as a :data:`Simulator`."""
+    response = analytic_response.get_response(name)
+    return lambda rows: analytic_response.simulate(response, rows)
 
 
 def driver_profiles() -> list[str]:
@@ -719,27 +719,28 @@ def driver_profiles() -> list[str]:
     return sorted(contract.PROFILES)
 
 
-def driver_simulator(runs_dir: Path, profile: str | None = None,
-                     command: Sequence[str] = (sys.executable, "-m", "analysis", "run")) -> Simulator:
+def driver_simulator(runs_dir: Path, profile: str | None = None) -> Simulator:
     """The study driver as a :data:`Simulator` — the only code that knows the driver's interface.
 
     Per call the rows are written, in the design-table columns the driver accepts, to
-    ``runs_dir/design_<first>-<last>.csv`` and run by ``command DESIGN.csv --out runs_dir
-    [--profile NAME]``; the driver skips rows already done in ``runs_dir`` and writes
-    ``runs_dir/responses.csv`` (``run_id``, ``status``, ``angle_height_deg``, ...), from
-    which the rows' results are read. Exit status 1 (some row failed) is an answer, the
-    failed rows' status says which; any other non-zero status stops the calibration.
-    The driver's stdout goes to stderr so that ``--json`` output stays clean.
+    ``runs_dir/design_<first>-<last>.csv`` and run by :func:`analysis.study.driver.run_design`
+    on ``runs_dir`` (``profile``: the driver's default if ``None``); the driver skips rows
+    already done in ``runs_dir`` and writes ``runs_dir/responses.csv`` (``run_id``,
+    ``status``, ``angle_height_deg``, ...), from which the rows' results are read. A failed
+    row is an answer (its status says so); a design the driver refuses stops the
+    calibration. The driver's summary goes to stderr so that ``--json`` output stays clean.
     """
     def run(rows: pd.DataFrame) -> pd.DataFrame:
         runs_dir.mkdir(parents=True, exist_ok=True)
         design = runs_dir / f"design_{rows['run_id'].iloc[0]}-{rows['run_id'].iloc[-1]}.csv"
         _write_atomic(rows[[c for c in rows.columns if c not in PROPOSAL_COLUMNS]], design)
-        cmd = [*command, str(design), "--out", str(runs_dir), *(["--profile", profile] if profile else [])]
-        code = subprocess.run(cmd, cwd=ROOT, stdout=sys.stderr, check=False).returncode
-        if code not in (0, 1):
-            raise BackendError(f"the driver stopped (exit {code}) on {design}; see its message above. Runs "
-                               "finished are kept: rerun the same command to resume")
+        options = driver.RunOptions(profile=profile) if profile else driver.RunOptions()
+        try:
+            result = driver.run_design(design, runs_dir, options)
+        except InputError as exc:
+            raise BackendError(f"the driver refused {design}: {exc}. Runs finished are kept: rerun the same "
+                               "command to resume") from None
+        print(driver.summary(result, str(runs_dir)), file=sys.stderr)
         table = read_table(runs_dir / "responses.csv")
         for col in ("run_id", "status", RESPONSE):
             if col not in table.columns:
@@ -751,8 +752,8 @@ def driver_simulator(runs_dir: Path, profile: str | None = None,
 
 def make_simulator(settings: Settings, out: Path) -> Simulator:
     """The simulator of ``settings.backend`` for a calibration in ``out``."""
-    if settings.backend == "fake":
-        return fake_simulator(settings.fake or "")
+    if settings.backend == "analytic":
+        return analytic_simulator(settings.fake or "")
     return driver_simulator(out / "runs", settings.profile)
 
 
@@ -783,10 +784,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="relative error of the verification mean counted as reached, %% (default %(default)s)")
     parser.add_argument("--level", type=float, default=0.95,
                         help="coverage of intervals and consistent set (default %(default)s)")
-    parser.add_argument("--backend", choices=BACKENDS, default="driver",
-                        help="driver: real runs via `python -m analysis run` (default); fake: analytic response")
-    parser.add_argument("--fake", choices=tuple(fakes.FAKES), default="paper",
-                        help="which analytic response the fake backend uses (default %(default)s)")
     parser.add_argument("--profile", help="simulation profile passed to the driver (e.g. fast, paper)")
     parser.add_argument("--seed", type=int, default=0, help="base of run seeds and proposals (default %(default)s)")
     parser.add_argument("--factors-csv", type=Path, default=FACTORS_CSV, help="factors table (default %(default)s)")
@@ -800,7 +797,7 @@ def main(args: argparse.Namespace) -> int:
         factors_table, args.target, parse_list(args.factors, "--factors"), args.region,
         parse_assignments(args.fixed, "--fixed") if args.fixed else None, args.budget, args.initial,
         args.verify_runs, args.noise_sd, args.target_sd, args.tolerance_pct, args.level, args.seed,
-        args.backend, args.fake, args.profile,
+        "driver", "paper", args.profile,
     )
     result = run_calibration(settings, make_simulator(settings, args.out), args.out, factors_table)
     if args.json:

@@ -18,14 +18,14 @@ import argparse
 import importlib
 import sys
 
-from analysis.stages.common import StageFailed
+from analysis.study.stages.common import StageFailed
 
 # stage -> (module, one-line help)
 STAGE_MODULES: dict[str, tuple[str, str]] = {
-    "pb": ("analysis.stages.pb", "Plackett-Burman screening: run, screen, decide the significant factors"),
-    "steepest": ("analysis.stages.steepest", "steepest ascent over the significant factors: run, best step"),
-    "bbd": ("analysis.stages.bbd", "Box-Behnken around the best step: run, response surface, calibrated point"),
-    "verify": ("analysis.stages.verify", "repeats at the calibrated point: errors and t-test"),
+    "pb": ("analysis.study.stages.pb", "Plackett-Burman screening: run, screen, decide the significant factors"),
+    "steepest": ("analysis.study.stages.steepest", "steepest ascent over the significant factors: run, best step"),
+    "bbd": ("analysis.study.stages.bbd", "Box-Behnken around the best step: run, response surface, calibrated point"),
+    "verify": ("analysis.study.stages.verify", "repeats at the calibrated point: errors and t-test"),
     "report": ("analysis.stages.report", "write results/report.md from the stage files"),
 }
 
