@@ -394,6 +394,63 @@ def _discrepancy(args: argparse.Namespace) -> int:
     return 0
 
 
+# ------------------------------------------------------------------------------ stage
+
+# stage -> (module with add_arguments(parser) and main(args), one-line help); report is here.
+STAGE_MODULES: dict[str, tuple[str, str]] = {
+    "pb": ("analysis.study.stages.pb", "Plackett-Burman screening: run, screen, decide the significant factors"),
+    "steepest": ("analysis.study.stages.steepest", "steepest ascent over the significant factors: run, best step"),
+    "bbd": ("analysis.study.stages.bbd", "Box-Behnken around the best step: run, response surface, calibrated point"),
+    "verify": ("analysis.study.stages.verify", "repeats at the calibrated point: errors and t-test"),
+    "report": ("", "write results/report.md from the stage files"),
+}
+
+
+def _stage_arguments(parser: argparse.ArgumentParser) -> None:
+    """One sub-command per stage."""
+    from analysis.study import stages
+
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = stages.__doc__
+    sub = parser.add_subparsers(dest="stage", metavar="STAGE")
+    sub.required = True
+    for name, (module, help_text) in STAGE_MODULES.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        if module:
+            importlib.import_module(module).add_arguments(p)
+        else:
+            _report_arguments(p)
+
+
+def _report_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``stage report``."""
+    from analysis import report
+    from analysis.paths import RESULTS
+
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = report.__doc__
+    parser.add_argument("--results", type=Path, default=RESULTS, help="study folder (default %(default)s)")
+
+
+def _stage(args: argparse.Namespace) -> int:
+    """Run the stage; failed runs give exit status 1 with their names."""
+    from analysis.study.stages.common import StageFailed
+
+    try:
+        if args.stage == "report":
+            from analysis import report
+
+            print(f"[report] wrote {report.write_report(args.results)}")
+            return 0
+        return int(importlib.import_module(STAGE_MODULES[args.stage][0]).main(args) or 0)
+    except StageFailed as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted: the runs in flight were killed; run the stage again to resume", file=sys.stderr)
+        return 130
+
+
 # ------------------------------------------------------------------------------ commands of other layers
 
 def _delegate(module_name: str) -> tuple[Arguments, Run]:
@@ -421,7 +478,7 @@ COMMANDS: dict[str, tuple[Arguments, Run, str]] = {
                   "sequential calibration to a measured angle in few runs, with the consistent set"),
     "run": (*_delegate("analysis.study.driver"),
             "run every row of a design table (one per-run process per row; resumable)"),
-    "stage": (*_delegate("analysis.study.stages"),
+    "stage": (_stage_arguments, _stage,
               "one stage of the study (pb, steepest, bbd, verify, report); run_all.sh runs them all"),
 }
 

@@ -12,7 +12,7 @@ BENCHMARKS: Path = ROOT / "benchmarks"
 FACTORS_CSV: Path = DOE_TABLES / "factors.csv"
 MEASURED_CSV: Path = DOE_TABLES / "measured.csv"
 REPOSE_SCRIPT: Path = YADE_SCRIPTS / "repose.py"
-RUN_ALL: Path = ROOT / "run_all.sh"  # the whole study (set-up, then the stages of analysis/stages/)
+RUN_ALL: Path = ROOT / "run_all.sh"  # the whole study (set-up, then the stages of analysis/study/stages/)
 
 # Debian's python that sees yade (module form: opens no network port).
 YADE_PYTHON: Path = Path("/usr/bin/python3")

@@ -12,7 +12,7 @@ import difflib
 import re
 
 from analysis.paths import RESULTS
-from analysis.stages.report import build_report
+from analysis.report import build_report
 
 STAMP = re.compile(r"on \d{4}-\d\d-\d\d \d\d:\d\d UTC")
 

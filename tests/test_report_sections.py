@@ -1,4 +1,4 @@
-"""The report's side-study sections: speed, fewer runs, model error (``analysis/stages/report.py``).
+"""The report's side-study sections: speed, fewer runs, model error (``analysis/report/``).
 
 Every input file here is a hand-made stand-in written into ``tmp_path`` with the columns
 and keys of the scripts that write the real ones (``benchmarks/fidelity.py``,
@@ -15,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from analysis.stages import report
+from analysis import report
 from analysis.tables import read_factors
 
 FIDELITY_COLUMNS = ["study", "point", "group", "n", "angle_mean_deg", "angle_sd_deg", "profile_mean_deg",

@@ -2,7 +2,8 @@
 
 Each stage writes ``<results>/<stage>/``: ``design.csv`` (generated), the run folders,
 ``responses.csv`` (the driver's), its analysis as JSON, ``decisions.json``, ``stage.json``
-(the options it ran with and its run counts) and ``figures/``. A stage reads only the
+(the options it ran with, its run counts and its ``provenance``: the project commit and
+whether the tree had uncommitted changes) and ``figures/``. A stage reads only the
 files of earlier stages, so the chain can stop and restart anywhere; running a stage
 again regenerates the same design, and the driver skips the runs already done.
 """
@@ -19,6 +20,7 @@ import pandas as pd
 from analysis.study import driver
 from analysis.errors import InputError
 from analysis.fileio import write_if_changed
+from analysis.provenance import provenance
 from analysis.measured import load_measured, lookup
 from analysis.paths import RESULTS
 from analysis.tables import jsonable
@@ -128,6 +130,7 @@ def run_stage_design(stage: str, table: pd.DataFrame, args: argparse.Namespace,
         "stage": stage, "profile": options.profile, "overrides": options.overrides,
         "base_seed": args.base_seed, "runs": len(table), "failed": result.failed,
         "wall_time_s_total": float(np.nansum(pd.to_numeric(result.responses["wall_time_s"], errors="coerce"))),
+        "provenance": provenance(),  # the commit that ran the stage (runs record their own in result.json)
     })
     if require_all and result.failed:
         raise StageFailed(f"{stage}: {len(result.failed)} of {len(table)} runs failed "

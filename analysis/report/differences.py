@@ -1,0 +1,104 @@
+"""Section "Where this study differs from the paper"."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+
+from analysis.contract import PAPER
+from analysis.report.verify import calibrated_table
+
+__all__ = ["run_params", "eff_symbols", "differences"]
+
+
+def run_params(study: dict) -> dict | None:
+    """The resolved parameters of the first finished screening run (profile settings)."""
+    resp = study["pb"]["responses"]
+    if resp is None:
+        return None
+    for _, row in resp.iterrows():
+        path = study["pb"]["dir"] / str(row["run_id"]) / "result.json"
+        if path.is_file():
+            return json.loads(path.read_text(encoding="utf-8"))
+    return None
+
+
+def eff_symbols(scr: dict) -> list[str]:
+    """The screened factors that also are in the paper's Table 4."""
+    return [x for x in scr["effects"] if x in PAPER["effect"]]
+
+
+def differences(study: dict, factors: pd.DataFrame) -> list[str]:
+    """Plain statements of where this study's results differ from the paper's and what it means."""
+    out = []
+    res = run_params(study)
+    if res is not None:
+        p = res["params"]
+        if "fake" in str(res.get("yade_version", "")):
+            out.append("**These results come from a FAKE per-run command (a test stand-in), not from YADE: "
+                       "they say nothing about quinoa.**")
+        if p["profile"] != "paper":
+            out.append(f"The runs used the `{p['profile']}` profile ({p['n_grains']} grains, "
+                       f"{p['chassis_diameter'] * 1e3:g} mm chassis {p['outlet_height'] * 1e3:g} mm under the outlet, "
+                       f"E = {p['young_quinoa'] / 1e6:g} MPa, time step {p['timestep_fraction']:g} T_R), not the "
+                       "paper's conditions (7,000 grains, 50 mm chassis 50 mm under the outlet, E = 390 MPa): "
+                       "angles and calibrated values are not comparable with the paper's in absolute terms.")
+    scr = study["pb"]["analysis"]
+    sig = study["pb"]["decisions"].get("significant")
+    if scr is not None and sig is not None:
+        ours, paper = set(sig["value"]), set(PAPER["significant"])
+        if ours == paper:
+            out.append(f"The screening kept the paper's factors {', '.join(sorted(ours))}.")
+        else:
+            eff = scr["effects"]
+            out.append(f"The screening kept {', '.join(sorted(ours))}, the paper {', '.join(sorted(paper))}: "
+                       + "; ".join(f"{x} ({factors.at[x, 'name']}) is {'kept' if x in ours else 'not kept'} here "
+                                   f"(p = {eff[x]['p_value']:.3g}, effect {eff[x]['effect']:+.3g}°)"
+                                   for x in sorted(ours ^ paper))
+                       + ". Later stages therefore vary other parameters than the paper's.")
+        flipped = [x for x in eff_symbols(scr) if np.sign(scr["effects"][x]["effect"]) != np.sign(PAPER["effect"][x])
+                   and (x in ours or x in paper)]
+        if flipped:
+            out.append("Effects of opposite sign to the paper's Table 4: " + ", ".join(
+                f"{x} ({scr['effects'][x]['effect']:+.3g}° here, {PAPER['effect'][x]:+.3g}° in the paper)"
+                for x in flipped) + ".")
+    r = study["bbd"]["analysis"]
+    if r is not None and set(r["factors"]) == set(PAPER["significant"]):
+        ours_t, paper_t = set(r["reduced"]["terms"]), set(PAPER["reduced_terms"])
+        if ours_t != paper_t:
+            out.append(f"The reduced model's terms differ from Table 8's: here {', '.join(sorted(ours_t))}; "
+                       f"missing {', '.join(sorted(paper_t - ours_t)) or 'none'}, extra "
+                       f"{', '.join(sorted(ours_t - paper_t)) or 'none'}.")
+    cal = calibrated_table(study, factors)
+    if cal is not None:
+        parts, below, above = [], [], []
+        for _, row in cal[cal["how"] == "calibrated"].iterrows():
+            paper = row["paper"]
+            txt = f"{row['factor']} ({row['parameter']}) {row['this study']:.3g} vs the paper's {paper:g}"
+            if row["measured"] is not None:
+                txt += f" and the measured {row['measured']:g}"
+                (below if row["this study"] < row["measured"] else above).append(row["factor"])
+            parts.append(txt)
+        out.append("Calibrated values: " + "; ".join(parts) + ".")
+        if above:
+            out.append(f"Unlike the paper's calibrated friction coefficients, the calibrated {', '.join(above)} "
+                       "lie above the measured coefficients.")
+        if below:
+            out.append(f"As in the paper, the calibrated {', '.join(below)} lie below the measured coefficients: "
+                       "calibrated values are effective parameters of this model (six-sphere grains, YADE's "
+                       "elastic–plastic rolling resistance instead of EDEM's constant torque, Hertz–Mindlin "
+                       "without EDEM's damping formula) that make the simulated heap match the measured angle; "
+                       "they are not material properties, and they do not transfer between codes (at the paper's "
+                       "point a full-size YADE heap measured about 25° against the paper's 28.3°).")
+    v = study["verify"]["analysis"]
+    if v is not None:
+        verdict = ("differs significantly from" if v["significant"] else "does not differ significantly from")
+        out.append(f"Verification: mean relative error {v['mean_relative_error_pct']:.2f} % (paper "
+                   f"{PAPER['mean_relative_error_pct']} %); the mean angle {verdict} the measured one "
+                   f"(p = {v['t_test_p']:.3g}; the paper: not significant)."
+                   + (" The repeats miss the target by more than their own scatter explains: either the "
+                      "reduced model is off at this point or so few repeats underestimate the run-to-run "
+                      "scatter; more repeats (stage verify --repeats) would tell which."
+                      if v["significant"] else ""))
+    return out or ["Nothing to compare yet."]

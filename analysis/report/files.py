@@ -1,0 +1,42 @@
+"""The study's files as the report reads them: each stage's responses, stage.json, decisions and analysis."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Sequence
+
+import pandas as pd
+
+from analysis.study.stages.common import RESPONSE, STAGES, stage_dir
+
+__all__ = ["load_file", "load_study", "run_table", "figures_md"]
+
+
+def load_file(path: Path) -> Any:
+    """JSON or CSV of a stage, ``None`` if that stage has not written it."""
+    if not path.is_file():
+        return None
+    return pd.read_csv(path) if path.suffix == ".csv" else json.loads(path.read_text(encoding="utf-8"))
+
+
+def load_study(results: Path) -> dict[str, dict[str, Any]]:
+    """Every stage's files: responses, stage.json, decisions and its analysis JSON."""
+    analysis_file = {"pb": "screening.json", "steepest": "steepest.json", "bbd": "rsm.json", "verify": "verify.json"}
+    out = {}
+    for st in STAGES:
+        d = stage_dir(results, st)
+        out[st] = {"dir": d, "responses": load_file(d / "responses.csv"), "stage": load_file(d / "stage.json"),
+                   "decisions": load_file(d / "decisions.json") or {}, "analysis": load_file(d / analysis_file[st]),
+                   "figures": sorted((d / "figures").glob("*.png"))}
+    return out
+
+
+def run_table(resp: pd.DataFrame, columns: Sequence[str]) -> pd.DataFrame:
+    cols = [c for c in columns if c in resp.columns]
+    out = resp[cols + [RESPONSE, "angle_profile_deg", "status", "wall_time_s"]].copy()
+    return out.rename(columns={RESPONSE: "angle Eq.1 [°]", "angle_profile_deg": "angle profile [°]",
+                               "wall_time_s": "wall time [s]"})
+
+
+def figures_md(study_stage: dict, results: Path) -> list[str]:
+    return [f"![{p.stem}]({p.relative_to(results).as_posix()})" for p in study_stage["figures"]]

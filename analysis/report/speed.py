@@ -1,0 +1,186 @@
+"""Section "Speed": the fidelity studies of the fast profile and its figures against the paper profile's."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from analysis.report.markdown import fmt, interval, md_table, not_run, num, shown_path, sig
+from analysis.study import fidelity
+
+__all__ = ["PROFILE_FIGURES", "PROFILE_RATIOS", "fidelity_studies", "fidelity_section", "profiles_section", "speed_section"]
+
+
+# bench_profiles.py's figures: label of each (its FIGURES, in its order); others are shown by key.
+PROFILE_FIGURES: dict[str, str] = {
+    "wall_time_s": "wall time [s]", "steps_per_s": "steps per second", "simulated_time_s": "simulated time [s]",
+    "grains_generated": "grains fed", "grains_on_chassis": "grains on the chassis",
+    "peak_memory_mb": "peak memory [MB]", "angle_height_deg": "angle Eq. 1 [°]",
+}
+
+
+# ratio_paper_over_fast key -> figure it is the ratio of
+PROFILE_RATIOS: dict[str, str] = {"wall_time": "wall_time_s", "steps_per_s": "steps_per_s"}
+
+
+def fidelity_studies() -> dict[str, tuple[str, str]]:
+    """Each fidelity study's title and reference group, from :data:`analysis.study.fidelity.STUDIES`.
+
+    Returns
+    -------
+    dict
+        ``{study: (doc, reference group)}``.
+    """
+    return {name: (st.doc, st.reference) for name, st in fidelity.STUDIES.items()}
+
+
+def _largest_difference(sub: pd.DataFrame, reference: str | None) -> str:
+    """The sentence on a fidelity study's largest |difference| to its reference group."""
+    ref = f"`{reference}`" if reference else "the reference group"
+    others = sub if reference is None else sub[sub["group"] != reference]
+    others = others[pd.to_numeric(others["diff_deg"], errors="coerce").notna()]
+    if reference is None:
+        others = others[others["diff_deg"].astype(float) != 0]
+    if others.empty:
+        return (f"No paired difference yet: {ref} has no finished runs at the same points and seeds as the "
+                "other groups.")
+    r = others.loc[others["diff_deg"].astype(float).abs().idxmax()]
+    d, half = float(r["diff_deg"]), num(r["diff_ci95_deg"])
+    txt = f"Largest |difference| to {ref}: {d:+.2f}° (`{r['group']}` at the {r['point']} point)"
+    if half is None:
+        return txt + "; no 95 % interval (fewer than two seed pairs)."
+    contains = abs(d) <= half
+    return (txt + f", 95 % CI {d - half:+.2f} to {d + half:+.2f}°: the interval "
+            + ("contains 0 (not distinguishable from seed noise with these seeds)." if contains else
+               "does not contain 0 (a real difference)."))
+
+
+def fidelity_section(results: Path) -> list[str]:
+    """Tables of ``<results>/fidelity/fidelity.csv``: per study, point and group, and its largest difference.
+
+    Parameters
+    ----------
+    results
+        The results folder.
+
+    Returns
+    -------
+    list of str
+        Markdown lines; a "not run yet" line when the file is missing.
+    """
+    path = results / "fidelity" / "fidelity.csv"
+    if not path.is_file():
+        return [not_run(f".venv/bin/python benchmarks/fidelity.py --out {shown_path(results / 'fidelity')}",
+                        "Fidelity of the `fast` profile: ")]
+    table = pd.read_csv(path)
+    if table.empty:
+        return ["Fidelity of the `fast` profile: `fidelity/fidelity.csv` holds no finished run."]
+    studies = fidelity_studies()
+    lines = ["Fidelity of the `fast` profile (`fidelity/fidelity.csv`, `benchmarks/fidelity.py`): each study sets "
+             "one saving of the `fast` profile back towards the paper's setting and runs the same points with the "
+             "same seeds. Angle: Eq. (1) [°], mean and sd over the seeds; difference: the group minus the study's "
+             "reference group, paired by seed, with the half width of its 95 % confidence interval.", ""]
+    for study, sub in table.groupby("study", sort=False):
+        doc, reference = studies.get(str(study), (None, None))
+        tab = pd.DataFrame({
+            "point": sub["point"], "group": sub["group"],
+            "reference": ["yes" if g == reference else "" for g in sub["group"]],
+            "runs": sub["n"].astype(int),
+            "angle mean [°]": [fmt(v, ".2f") for v in sub["angle_mean_deg"]],
+            "sd [°]": [fmt(v, ".2f") for v in sub["angle_sd_deg"]],
+            "profile angle [°]": [fmt(v, ".2f") for v in sub["profile_mean_deg"]],
+            "difference [°]": [fmt(v, "+.2f") for v in sub["diff_deg"]],
+            "95 % CI ± [°]": [fmt(v, ".2f") for v in sub["diff_ci95_deg"]],
+            "wall median [s]": [fmt(v, ".0f") for v in sub["wall_median_s"]],
+        })
+        if reference is None:
+            tab = tab.drop(columns="reference")
+        title = f"`{study}`: {doc}" if doc else f"`{study}`"
+        lines += [f"### {title}", "", md_table(tab), "", _largest_difference(sub, reference), ""]
+    return lines[:-1]
+
+
+def profiles_section(results: Path) -> list[str]:
+    """The fast profile's figures against the paper profile's, from ``<results>/speed/profiles.json``.
+
+    Parameters
+    ----------
+    results
+        The results folder.
+
+    Returns
+    -------
+    list of str
+        Markdown lines: the table (median of the fast runs with their range, the paper
+        figure, the ratio paper/fast) and whether the paper's wall time is a projection;
+        a "not run yet" line when the file is missing.
+    """
+    path = results / "speed" / "profiles.json"
+    if not path.is_file():
+        r = shown_path(results)
+        return [not_run(f".venv/bin/python benchmarks/bench_profiles.py --fast {r}/fidelity/paper_point/fast "
+                        f"--paper {r}/paper_full/run --json > {r}/speed/profiles.json",
+                        "Cost per run, `fast` against `paper` profile: ")]
+    p = json.loads(path.read_text(encoding="utf-8"))
+    fast, paper = p.get("fast", {}), p.get("paper", {})
+    ratios = {PROFILE_RATIOS.get(k, k): v for k, v in p.get("ratio_paper_over_fast", {}).items()}
+    keys = [k for k in PROFILE_FIGURES if k in fast] + [
+        k for k in fast if k not in PROFILE_FIGURES and k != "n" and not k.endswith("_range")]
+    rows = []
+    for k in keys:
+        rng = fast.get(k + "_range")
+        pv = sig(paper.get(k))
+        if pv is not None and k == "wall_time_s" and paper.get("projected"):
+            pv += " (projected)"
+        rows.append({"figure": PROFILE_FIGURES.get(k, k), "fast (median)": sig(fast.get(k)),
+                     "fast range": None if not isinstance(rng, list) or len(rng) != 2 else
+                     f"{sig(rng[0])}–{sig(rng[1])}",
+                     "paper": pv, "paper / fast": fmt(ratios.get(k), ".3g")})
+    point = ", ".join(f"{k} = {v:g}" for k, v in p.get("point", {}).items())
+    lines = [f"Cost per run, `fast` against `paper` profile (`speed/profiles.json`, "
+             f"`benchmarks/bench_profiles.py`), at {point or 'one parameter point'}: {fast.get('n', '?')} fast "
+             f"run(s), medians; the paper profile's "
+             + ("run not finished (see below)." if paper.get("projected")
+                else f"{paper.get('n', '?')} finished run(s)."),
+             "", md_table(pd.DataFrame(rows)), ""]
+    wall = num(ratios.get("wall_time_s"))
+    if wall is not None:
+        txt = f"A paper-profile run costs {wall:.3g} times the wall time of a fast one"
+        wp, wf = num(paper.get("wall_time_s")), num(fast.get("wall_time_s"))
+        if wp is not None and wf is not None:
+            txt += f" ({sig(wp)} s = {wp / 3600:.3g} h against {sig(wf)} s)"
+        lines.append(txt + ".")
+    if paper.get("projected"):
+        txt = "The paper profile's wall time is a **projection**, not a measurement: its run"
+        done, wdone = num(paper.get("simulated_time_done_s")), num(paper.get("wall_time_done_s"))
+        if done is not None and wdone is not None:
+            txt += f" had simulated {done:.3g} s in {sig(wdone)} s ({wdone / 3600:.3g} h) of wall time"
+        ratio, span = num(paper.get("cost_ratio_over_span")), paper.get("span_s")
+        if ratio is not None:
+            txt += (f"; over {interval(span, '.2f', ' s')} of simulated time it cost {ratio:.3g} times the fast "
+                    "runs, and that ratio is applied to what the fast runs needed from there to rest")
+        rng = paper.get("wall_time_range_s")
+        if isinstance(rng, list) and len(rng) == 2 and num(rng[0]) is not None and num(rng[1]) is not None:
+            txt += (f" (range over the fast runs {sig(rng[0])}–{sig(rng[1])} s, "
+                    f"{rng[0] / 3600:.3g}–{rng[1] / 3600:.3g} h)")
+        lines.append(txt + ".")
+    return lines
+
+
+def speed_section(results: Path) -> list[str]:
+    """Section "Speed": the fidelity tables and the cost per run.
+
+    See :func:`fidelity_section` and :func:`profiles_section`.
+
+    Parameters
+    ----------
+    results
+        The results folder.
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
+    return [*fidelity_section(results), "", *profiles_section(results)]

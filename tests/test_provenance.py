@@ -1,0 +1,61 @@
+"""Provenance: the commit behind a stage's stage.json and the report's list of the runs' commits."""
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+from analysis import provenance as P
+from analysis.report.provenance import NOT_RECORDED, provenance_section, run_commits
+
+
+def test_provenance_names_this_checkout_and_says_unknown_without_git(tmp_path: Path, monkeypatch) -> None:
+    here = P.provenance()
+    assert re.fullmatch(r"[0-9a-f]{40}", here["commit"]) and isinstance(here["dirty"], bool)
+    assert P.provenance(tmp_path) == {"commit": "unknown", "dirty": "unknown"}  # not a git work tree
+    monkeypatch.setattr(P.shutil, "which", lambda name: None)  # git not installed
+    assert P.provenance() == {"commit": "unknown", "dirty": "unknown"}
+
+
+def run(folder: Path, provenance: dict | None) -> None:
+    folder.mkdir(parents=True)
+    result = {"status": "ok", "params": {}}
+    if provenance is not None:
+        result["provenance"] = provenance
+    (folder / "result.json").write_text(json.dumps(result))
+
+
+def test_the_report_lists_each_folders_commits_and_the_runs_without_one(tmp_path: Path) -> None:
+    run(tmp_path / "pb" / "pb_01", {"commit": "a" * 40, "dirty": False})
+    run(tmp_path / "pb" / "pb_02", {"commit": "a" * 40, "dirty": True})
+    run(tmp_path / "pb" / "pb_03", None)  # made before result.json recorded it
+    run(tmp_path / "pb" / "_superseded" / "pb_01-20261212T000000Z", {"commit": "b" * 40, "dirty": False})
+    run(tmp_path / "yade_test" / "x", {"commit": "c" * 40, "dirty": False})  # not a folder the report shows
+    table = run_commits(tmp_path)
+    assert table.to_dict("records") == [
+        {"folder": "pb", "commit": "a" * 40, "runs": 1},
+        {"folder": "pb", "commit": "a" * 40 + " (uncommitted changes)", "runs": 1},
+        {"folder": "pb", "commit": NOT_RECORDED, "runs": 1},
+    ]
+    text = "\n".join(provenance_section(tmp_path))
+    assert "Commits of the 3 runs" in text and "1 recorded commit(s); 1 runs were made before" in text
+    assert f"| pb | {'a' * 40} | 1 |" in text and "| pb | not recorded | 1 |" in text
+
+
+def test_a_stage_records_the_commit_that_ran_it(tmp_path: Path, monkeypatch) -> None:
+    from analysis.study.stages import common
+
+    monkeypatch.setattr(common, "provenance", lambda: {"commit": "d" * 40, "dirty": False})
+    written = {}
+    monkeypatch.setattr(common, "write_json", lambda path, obj: written.setdefault(Path(path).name, obj))
+
+    class Result:
+        failed: dict = {}
+        responses = __import__("pandas").DataFrame({"wall_time_s": [1.0]})
+
+    monkeypatch.setattr(common.driver, "run_design", lambda *a, **k: Result())
+    monkeypatch.setattr(common.driver, "summary", lambda *a, **k: "")
+    args = type("Args", (), {"results": tmp_path, "base_seed": 1, "profile": "tiny", "workers": None,
+                             "timeout": None, "scheduler": None, "set": [], "threads": 1})()
+    common.run_stage_design("pb", __import__("pandas").DataFrame({"run_id": ["pb_01"]}), args)
+    assert written["stage.json"]["provenance"] == {"commit": "d" * 40, "dirty": False}
