@@ -9,6 +9,7 @@ real bench tests have their own tests in tests/test_bench_tests.py.
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -16,9 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis.study import extension
+from analysis import contract
 from analysis.errors import InputError
-from analysis.paths import MEASURED_CSV
+from analysis.paths import MEASURED_CSV, RESULTS
+from analysis.study import extension
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = {"poisson_quinoa": 0.25, "poisson_pla": 0.36, "restitution_qq": 0.347, "restitution_qp": 0.455,
@@ -53,7 +55,8 @@ class FakeBench:
         mean = (a + b * x) * self.factor.get(params["grain_spheres"], 1.0)
         none = any(abs(x - v) < 1e-12 for v in self.none_at)
         model = {"mean": None if none else mean, "sd": None if none else 0.02, "n": 0 if none else repeats}
-        out = {"test": test, "pair": pair, "repeats": repeats, "params": params, "model": model}
+        # bench_tests.py echoes the resolved parameters (params.resolve of its command line)
+        out = {"test": test, "pair": pair, "repeats": repeats, "params": contract.resolve(params), "model": model}
         if test == "drop":
             n = self.direct.get(pair, repeats)
             out["model_direct_only"] = {"mean": mean if n else None, "sd": 0.02 if n else None, "n": n}
@@ -178,3 +181,21 @@ def test_bad_options_are_named_before_any_run(argv: list, fragment: str, tmp_pat
                         capture_output=True, text=True, cwd=ROOT)
     assert cp.returncode != 0 and fragment in cp.stderr
     assert not (tmp_path / "model_error").exists()
+
+
+def test_the_committed_bench_runs_are_reused_as_finished(tmp_path: Path, monkeypatch) -> None:
+    # results/model_error/derive/n12/ as committed (bench_tests.py's files beside their
+    # inputs.json): recognised as finished through the one "same run?" check, nothing runs.
+    src = RESULTS / "model_error" / "derive" / "n12"
+    inputs = json.loads((src / "inputs.json").read_text())
+    profile = inputs.pop("profile")
+    shutil.copytree(src, tmp_path / "model_error" / "derive" / "n12")
+
+    def no_run(cmd: list[str], **kwargs) -> subprocess.CompletedProcess:
+        raise AssertionError(f"a finished bench run was run again: {cmd}")
+
+    monkeypatch.setattr(extension.driver, "run_script", no_run)
+    ext = extension.derive(tmp_path, MEASURED_CSV, 12, profile, 1, inputs)
+    committed = json.loads((RESULTS / "model_error" / "extension.json").read_text())
+    if committed.get("derived_profile") == profile and committed["settings"].get("grain_spheres") == 12:
+        assert ext["factors"] == pytest.approx(committed["factors"], rel=1e-12)

@@ -51,6 +51,7 @@ from typing import Any
 
 import numpy as np
 
+from analysis import contract
 from analysis.errors import InputError
 from analysis.study import driver
 from analysis.fileio import atomic_write
@@ -170,18 +171,25 @@ def write_inputs(folder: Path, inputs: dict[str, float], profile: str) -> Path:
 
 
 def _matches(path: Path, job: Job, spheres: int, profile: str, inputs: dict[str, float]) -> bool:
-    """A finished bench file made with this job's test, repeats, grain, profile and every input."""
+    """A finished bench file made with this job's test, pair and repeats and the parameters it asks for.
+
+    The parameters are compared by the one "same run?" check (:func:`analysis.contract.same_run`)
+    with what ``bench_tests.py`` resolves from the job's command line: the inputs, the
+    profile, the grain's member spheres and the varied input.
+    """
     try:
         d = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, json.JSONDecodeError):
         return False
-    p = d.get("params", {})
-    wanted = dict(inputs)
+    raw: dict[str, Any] = dict(inputs, profile=profile, grain_spheres=spheres)
     if job.input_name:
-        wanted[job.input_name] = job.value
+        raw[job.input_name] = job.value
+    try:
+        resolved = contract.resolve(raw)
+    except contract.ParamError:
+        return False  # the bench run itself will say why
     return (d.get("test") == job.test and d.get("pair") == job.pair and d.get("repeats") == job.repeats
-            and p.get("grain_spheres") == spheres and p.get("profile") == profile
-            and all(abs(float(p.get(k, math.nan)) - float(v)) < 1e-12 for k, v in wanted.items()))
+            and contract.same_run(d.get("params"), resolved))
 
 
 def run_job(job: Job, inputs_file: Path, spheres: int, profile: str, inputs: dict[str, float]) -> Path:
