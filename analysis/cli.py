@@ -451,6 +451,78 @@ def _stage(args: argparse.Namespace) -> int:
         return 130
 
 
+# ------------------------------------------------------------------------------ chain (run_all.sh)
+
+CHAIN: tuple[str, ...] = ("pb", "steepest", "bbd", "verify")
+
+
+def _stage_name(text: str) -> str:
+    if text not in CHAIN:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a stage ({', '.join(CHAIN)})")
+    return text
+
+
+def _chain_arguments(parser: argparse.ArgumentParser) -> None:
+    """The stages' shared options, ``--stop-after`` and each stage's overrides of its decisions."""
+    from analysis.study import stages
+    from analysis.study.stages import common
+
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.description = ("Runs (or resumes) the calibration study and writes RESULTS/report.md: the stages "
+                          f"{', '.join(CHAIN)}, then the report (also when a stage stops early). Each stage can "
+                          "also be run alone: python -m analysis stage NAME --help.")
+    parser.epilog = stages.__doc__
+    common.add_common(parser)
+    parser.add_argument("--stop-after", type=_stage_name, metavar="STAGE",
+                        help=f"stop after this stage ({', '.join(CHAIN)}); the report is still written")
+    for name in CHAIN:
+        module = importlib.import_module(STAGE_MODULES[name][0])
+        if hasattr(module, "add_decisions"):
+            module.add_decisions(parser.add_argument_group(
+                f"stage {name}: overrides of its automatic decisions (each printed with its reason and "
+                "written into the report)"))
+
+
+def _stage_namespace(stage: str, args: argparse.Namespace) -> argparse.Namespace:
+    """The options of ``stage NAME``: its own defaults, overridden by the chain's options it knows."""
+    parser = argparse.ArgumentParser(add_help=False)
+    importlib.import_module(STAGE_MODULES[stage][0]).add_arguments(parser)
+    own = vars(parser.parse_args([]))
+    return argparse.Namespace(**{**own, **{k: v for k, v in vars(args).items() if k in own}}, stage=stage)
+
+
+def _write_report_after_stop(results: Path) -> None:
+    """The report of what is done, after a stage stopped; its own failure is said, not raised."""
+    from analysis import report
+
+    try:
+        print(f"[report] wrote {report.write_report(results)}")
+    except Exception as exc:  # the stage's exit status is the one that counts; say why there is no report
+        print(f"error: the report could not be written: {type(exc).__name__}: {exc}", file=sys.stderr)
+
+
+def _chain(args: argparse.Namespace) -> int:
+    """Run the stages in order (stopping after ``--stop-after``), then the report; the first failure's status."""
+    from analysis import report
+
+    for stage in CHAIN:
+        print(f"== stage {stage}", file=sys.stderr, flush=True)
+        try:
+            status = _stage(_stage_namespace(stage, args))
+        except InputError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            status = 2
+        if status != 0:
+            print(f"run_all.sh: stage {stage} stopped (exit {status}); writing the report of what is done",
+                  file=sys.stderr)
+            _write_report_after_stop(args.results)
+            return status
+        if stage == args.stop_after:
+            break
+    print(f"[report] wrote {report.write_report(args.results)}")
+    return 0
+
+
 # ------------------------------------------------------------------------------ commands of other layers
 
 def _delegate(module_name: str) -> tuple[Arguments, Run]:
@@ -478,6 +550,7 @@ COMMANDS: dict[str, tuple[Arguments, Run, str]] = {
                   "sequential calibration to a measured angle in few runs, with the consistent set"),
     "run": (*_delegate("analysis.study.driver"),
             "run every row of a design table (one per-run process per row; resumable)"),
+    "chain": (_chain_arguments, _chain, "the whole study: every stage in order, then the report (run_all.sh)"),
     "stage": (_stage_arguments, _stage,
               "one stage of the study (pb, steepest, bbd, verify, report); run_all.sh runs them all"),
 }

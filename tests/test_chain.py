@@ -197,3 +197,13 @@ def test_box_behnken_levels_stay_inside_the_allowed_ranges():
     assert low == pytest.approx([0.01, 0.025]) and high == pytest.approx([0.47, 0.075])  # E: one step fits
     assert "narrowed G to +-0.025" in d["reason"] and "E to" not in d["reason"] and d["automatic"]
     assert "beyond the end of the path" in d["reason"]
+
+
+def test_run_all_forwards_its_options_to_the_chain():
+    # run_all.sh declares no option of its own: its help is the chain's, word for word.
+    text = RUN_ALL.read_text()
+    assert 'exec "$ROOT/.venv/bin/python" -m analysis chain "$@"' in text and "case " not in text
+    ours = subprocess.run(["bash", str(RUN_ALL), "--help"], capture_output=True, text=True, timeout=120)
+    chain = subprocess.run([sys.executable, "-m", "analysis", "chain", "--help"], capture_output=True, text=True,
+                           timeout=120)
+    assert ours.returncode == chain.returncode == 0 and ours.stdout == chain.stdout

@@ -126,8 +126,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = __doc__
     add_common(parser)
-    parser.add_argument("--reduce-alpha", type=float, default=0.10, help="model-reduction level (default %(default)s)")
     parser.add_argument("--centre", type=int, default=3, help="centre points (default %(default)s, as the paper)")
+    add_decisions(parser)
+
+
+def add_decisions(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """The options that override this stage's automatic decisions (also offered by ``run_all.sh``)."""
+    parser.add_argument("--reduce-alpha", type=float, default=0.10, help="model-reduction level (default %(default)s)")
     parser.add_argument("--rule", choices=("centre", "reference"), default="centre",
                         help="which point of the target surface (default: closest to the design centre)")
     parser.add_argument("--reference", help="with --rule reference: e.g. E=0.468,F=0.545,G=0.141")

@@ -80,6 +80,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--factors", help="screened factors (default: all of factors.csv)")
     parser.add_argument("--dummies", default=",".join(DUMMIES_DEFAULT), help="dummy columns (default %(default)s)")
     parser.add_argument("--centre", type=int, default=1, help="centre points (default %(default)s)")
+    add_decisions(parser)
+
+
+def add_decisions(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """The options that override this stage's automatic decisions (also offered by ``run_all.sh``)."""
     parser.add_argument("--screen-alpha", type=float, default=0.05, help="significance level (default %(default)s)")
     parser.add_argument("--significant", help="override: the factors that go on, e.g. E,F,G")
 

@@ -96,6 +96,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.epilog = __doc__
     add_common(parser)
     parser.add_argument("--steps", type=int, default=6, help="points on the path (default %(default)s, as the paper)")
+    add_decisions(parser)
+
+
+def add_decisions(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """The options that override this stage's automatic decisions (also offered by ``run_all.sh``)."""
     parser.add_argument("--start", help="override: actual values at step 1, e.g. E=0.2,F=0.31,G=0.04")
     parser.add_argument("--end", help="override: actual values at the last step, e.g. E=0.7,F=0.66,G=0.19")
     parser.add_argument("--best-step", type=int, help="override: the step that centres the Box-Behnken design")
