@@ -63,6 +63,7 @@ from analysis import contract
 from analysis.study import driver, extension
 from analysis.stats import designs
 from analysis.errors import InputError
+from analysis.fileio import atomic_write
 from analysis.measured import load_measured, lookup
 from analysis.paths import MEASURED_CSV, RESULTS
 from analysis.tables import jsonable, read_table, require_columns
@@ -145,7 +146,7 @@ def run_variant(variant: str, args: argparse.Namespace) -> int:
     table = design(point, args.seeds)
     table["run_id"] = [f"{variant}_{i + 1:02d}" for i in range(len(table))]
     table.to_csv(out / "design.csv", index=False, float_format="%.10g")
-    driver.atomic_write(out / "variant.json", json.dumps({"variant": variant, "heap": args.heap, "source": source,
+    atomic_write(out / "variant.json", json.dumps({"variant": variant, "heap": args.heap, "source": source,
                                                           "factors": point, "settings": options.overrides,
                                                           "profile": options.profile}, indent=1))
     label = f"model_error/{variant}" if args.heap == "full" else f"model_error/reduced/{variant}"
@@ -390,7 +391,7 @@ def main(args: argparse.Namespace) -> int:
     path.parent.mkdir(parents=True, exist_ok=True)
     # strict JSON: the sd and interval of a single run are null, not NaN
     text = json.dumps(jsonable(s), indent=1, allow_nan=False)
-    driver.atomic_write(path, text)
+    atomic_write(path, text)
     if args.json:
         print(text)
         return 0
