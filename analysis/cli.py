@@ -10,19 +10,23 @@ Exit status: 0 done; 1 runs failed (named); 2 bad input (one line on stderr, not
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
+import math
 import sys
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 import pandas as pd
 
-from analysis import contract, figures
+from analysis import contract, figures, report
 from analysis.errors import InputError
-from analysis.paths import FACTORS_CSV
+from analysis.fileio import atomic_write
+from analysis.measured import load_measured, lookup
+from analysis.paths import FACTORS_CSV, MEASURED_CSV, RESULTS
 from analysis.stats import designs, discrepancy, joining, rsm, screening, verification
+from analysis.study import calibrate, driver, extension, model_error, stages
+from analysis.study.stages import bbd, common, pb, steepest, verify
 from analysis.tables import (jsonable, numeric_column, parse_assignments, parse_floats, parse_list, print_json,
                              read_factors, read_table)
 
@@ -394,56 +398,345 @@ def _discrepancy(args: argparse.Namespace) -> int:
     return 0
 
 
-# ------------------------------------------------------------------------------ stage
-
-# stage -> (module with add_arguments(parser) and main(args), one-line help); report is here.
-STAGE_MODULES: dict[str, tuple[str, str]] = {
-    "pb": ("analysis.study.stages.pb", "Plackett-Burman screening: run, screen, decide the significant factors"),
-    "steepest": ("analysis.study.stages.steepest", "steepest ascent over the significant factors: run, best step"),
-    "bbd": ("analysis.study.stages.bbd", "Box-Behnken around the best step: run, response surface, calibrated point"),
-    "verify": ("analysis.study.stages.verify", "repeats at the calibrated point: errors and t-test"),
-    "report": ("", "write results/report.md from the stage files"),
-}
+# ------------------------------------------------------------------------------ run (the driver)
 
 
-def _stage_arguments(parser: argparse.ArgumentParser) -> None:
-    """One sub-command per stage."""
-    from analysis.study import stages
 
+def _run_options_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--profile``, ``--workers``, ``--threads``, ``--timeout``, ``--scheduler``, ``--set`` (shared with the stages)."""
+    parser.add_argument("--profile", default=contract.DEFAULT_PROFILE, choices=sorted(contract.PROFILES),
+                        help="profile of yade_scripts/params.py (default %(default)s)")
+    parser.add_argument("--workers", type=int, help="runs at a time here (default: one per core)")
+    parser.add_argument("--threads", type=int, default=1,
+                        help="YADE threads per run (OMP_NUM_THREADS; default 1, right for sweeps; more "
+                        "for a lone long run)")
+    parser.add_argument("--timeout", type=float, help="wall-time limit of one run in seconds (default: none)")
+    parser.add_argument("--scheduler", help="Dask distributed scheduler address, e.g. tcp://10.0.0.5:8786 "
+                        "(the cluster's workers replace --workers)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="a setting of params.py for every row, e.g. --set max_time_s=20 (repeatable)")
+
+
+def _run_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``python -m analysis run``."""
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = stages.__doc__
-    sub = parser.add_subparsers(dest="stage", metavar="STAGE")
-    sub.required = True
-    for name, (module, help_text) in STAGE_MODULES.items():
-        p = sub.add_parser(name, help=help_text, description=help_text)
-        if module:
-            importlib.import_module(module).add_arguments(p)
-        else:
-            _report_arguments(p)
+    parser.epilog = driver.__doc__
+    parser.add_argument("design", type=Path, help="design table (CSV, analysis/stats/designs.py layout)")
+    parser.add_argument("--out", type=Path, required=True, help="folder of the run folders and responses.csv")
+    _run_options_arguments(parser)
 
+
+def _run(args: argparse.Namespace) -> int:
+    """Run the design and print the summary; 1 if any row failed."""
+    options = driver.run_options(args)
+    try:
+        result = driver.run_design(args.design, args.out, options)
+    except KeyboardInterrupt:
+        print("interrupted: the runs in flight were killed; run the same command again to resume",
+              file=sys.stderr)
+        return 130
+    print(driver.summary(result, str(args.out)))
+    print(f"responses: {args.out / driver.RESPONSES}")
+    return 1 if result.failed else 0
+
+
+# ------------------------------------------------------------------------------ the stages' options
+
+
+
+def _common_arguments(parser: argparse.ArgumentParser, runs: bool = True, target: bool = True) -> None:
+    """``--results``, and for stages that simulate the run options, ``--base-seed``, ``--target``."""
+    parser.add_argument("--results", type=Path, default=RESULTS, help="study folder (default %(default)s)")
+    if runs:
+        parser.add_argument("--base-seed", type=int, default=common.BASE_SEED,
+                            help="base of the per-run seeds (default %(default)s, as doe_tables/)")
+        _run_options_arguments(parser)
+    if target:
+        parser.add_argument("--target", type=float, default=None,
+                            help="measured repose angle to calibrate to [deg] "
+                                 "(default: doe_tables/measured.csv, 28.14)")
+
+
+def _pb_stage_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``stage pb``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = pb.__doc__
+    _common_arguments(parser, target=False)
+    parser.add_argument("--factors", help="screened factors (default: all of factors.csv)")
+    parser.add_argument("--dummies", default=",".join(designs.DUMMIES_DEFAULT), help="dummy columns (default %(default)s)")
+    parser.add_argument("--centre", type=int, default=1, help="centre points (default %(default)s)")
+    _pb_decisions(parser)
+
+
+def _pb_decisions(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """The options that override this stage's automatic decisions (also offered by ``run_all.sh``)."""
+    parser.add_argument("--screen-alpha", type=float, default=0.05, help="significance level (default %(default)s)")
+    parser.add_argument("--significant", help="override: the factors that go on, e.g. E,F,G")
+
+
+def _steepest_stage_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``stage steepest``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = steepest.__doc__
+    _common_arguments(parser)
+    parser.add_argument("--steps", type=int, default=6, help="points on the path (default %(default)s, as the paper)")
+    _steepest_decisions(parser)
+
+
+def _steepest_decisions(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """The options that override this stage's automatic decisions (also offered by ``run_all.sh``)."""
+    parser.add_argument("--start", help="override: actual values at step 1, e.g. E=0.2,F=0.31,G=0.04")
+    parser.add_argument("--end", help="override: actual values at the last step, e.g. E=0.7,F=0.66,G=0.19")
+    parser.add_argument("--best-step", type=int, help="override: the step that centres the Box-Behnken design")
+
+
+def _bbd_stage_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``stage bbd``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = bbd.__doc__
+    _common_arguments(parser)
+    parser.add_argument("--centre", type=int, default=3, help="centre points (default %(default)s, as the paper)")
+    _bbd_decisions(parser)
+
+
+def _bbd_decisions(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """The options that override this stage's automatic decisions (also offered by ``run_all.sh``)."""
+    parser.add_argument("--reduce-alpha", type=float, default=0.10, help="model-reduction level (default %(default)s)")
+    parser.add_argument("--rule", choices=("centre", "reference"), default="centre",
+                        help="which point of the target surface (default: closest to the design centre)")
+    parser.add_argument("--reference", help="with --rule reference: e.g. E=0.468,F=0.545,G=0.141")
+    parser.add_argument("--optimum", help="override: the calibrated point, e.g. E=0.26,F=0.38,G=0.08")
+
+
+def _verify_stage_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``stage verify``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = verify.__doc__
+    _common_arguments(parser)
+    parser.add_argument("--repeats", type=int, default=3, help="runs at the point (default %(default)s, as the paper)")
+    parser.add_argument("--alpha", type=float, default=0.05, help="t-test level (default %(default)s)")
+
+
+# ------------------------------------------------------------------------------ calibrate
+
+
+
+def _calibrate_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``python -m analysis calibrate``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = calibrate.__doc__
+    parser.add_argument("--target", type=float, required=True, help="measured repose angle to reach, degrees")
+    parser.add_argument("--out", type=Path, required=True, help="calibration folder (created; rerun to resume)")
+    parser.add_argument("--factors", default=",".join(calibrate.DEFAULT_FACTORS),
+                        help="factors to calibrate, by symbol (default %(default)s)")
+    parser.add_argument("--region", default="bbd",
+                        help="bbd (default: the paper's E 0.20-0.40, F 0.31-0.45, G 0.04-0.10), table2, or "
+                             "SYM=LOW:HIGH,... (others as bbd)")
+    parser.add_argument("--fixed",
+                        help="values of factors not calibrated, e.g. A=0.25,H=0.11 (default: Table 2 middle)")
+    parser.add_argument("--budget", type=int, default=12,
+                        help="total simulations, verification included (default %(default)s)")
+    parser.add_argument("--initial", type=int, help="runs of the initial design (default max(k+2, 2k) for k factors)")
+    parser.add_argument("--verify-runs", type=int, default=3, help="repeats at the chosen point (default %(default)s)")
+    parser.add_argument("--noise-sd", type=float, default=0.5,
+                        help="expected seed-to-seed sd of one angle, degrees (prior median; default %(default)s)")
+    parser.add_argument("--target-sd", type=float,
+                        help="standard uncertainty of the measured angle, degrees (default: --tolerance-pct of it)")
+    parser.add_argument("--tolerance-pct", type=float, default=1.0,
+                        help="relative error of the verification mean counted as reached, %% (default %(default)s)")
+    parser.add_argument("--level", type=float, default=0.95,
+                        help="coverage of intervals and consistent set (default %(default)s)")
+    parser.add_argument("--profile", help="simulation profile passed to the driver (e.g. fast, paper)")
+    parser.add_argument("--seed", type=int, default=0, help="base of run seeds and proposals (default %(default)s)")
+    parser.add_argument("--factors-csv", type=Path, default=FACTORS_CSV, help="factors table (default %(default)s)")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def _calibrate(args: argparse.Namespace) -> int:
+    """Run or resume the calibration and print its result."""
+    factors_table = contract.factors(args.factors_csv)
+    settings = calibrate.make_settings(
+        factors_table, args.target, parse_list(args.factors, "--factors"), args.region,
+        parse_assignments(args.fixed, "--fixed") if args.fixed else None, args.budget, args.initial,
+        args.verify_runs, args.noise_sd, args.target_sd, args.tolerance_pct, args.level, args.seed,
+        "driver", "paper", args.profile,
+    )
+    result = calibrate.run_calibration(settings, calibrate.make_simulator(settings, args.out), args.out, factors_table)
+    if args.json:
+        print_json(result)
+        return 0
+    c, v = result["chosen"], result["verification"]
+    print("chosen point: " + ", ".join(f"{s}={c[s]:.4g}" for s in result["factors"]))
+    print(f"predicted {result['predicted_deg']:.3f} deg, {100 * result['level']:g}% interval of the mean "
+          f"[{result['interval_mean_deg'][0]:.3f}, {result['interval_mean_deg'][1]:.3f}], of one run "
+          f"[{result['interval_new_run_deg'][0]:.3f}, {result['interval_new_run_deg'][1]:.3f}]")
+    print(f"simulations: {result['n_simulations']} of {result['budget']} ({result['n_initial']} initial, "
+          f"{result['n_sequential']} sequential, {result['n_verify']} verification)")
+    if "mean" in v:
+        angles = ", ".join(f"{a:.3f}" for a in v["angles_deg"])
+        print(f"verification: {angles} deg, mean {v['mean']:.3f}; error of the mean "
+              f"{v['relative_error_of_mean_pct']:.3f} %, mean relative error {v['mean_relative_error_pct']:.3f} %")
+    print(f"reached: {'yes' if result['reached'] else 'no'} ({result['rule']})")
+    cs = result["consistent_set"]
+    if cs["extent"][result["factors"][0]] is not None:
+        print(f"consistent set ({100 * cs['share_of_region']:.1f} % of the region): "
+              + ", ".join(f"{s} {lo:.4g}..{hi:.4g}" for s, (lo, hi) in cs["extent"].items()))
+    else:
+        print("consistent set: empty")
+    print(f"files: {args.out}")
+    return 0
+
+
+# ------------------------------------------------------------------------------ model-error
+
+
+
+def _model_error_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``python -m analysis model-error``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = model_error.__doc__
+    sub = parser.add_subparsers(dest="action", metavar="ACTION")
+    sub.required = True
+    run = sub.add_parser("run", help="run one variant's repose runs")
+    run.add_argument("variant", choices=model_error.VARIANTS)
+    run.add_argument("--seeds", type=int, default=3, help="repeats, each its own seed (default %(default)s)")
+    run.add_argument("--heap", choices=model_error.HEAPS, default="full",
+                     help="full: the paper's 50 mm chassis; reduced: params.REDUCED_HEAP (default %(default)s)")
+    _run_options_arguments(run)
+    summary = sub.add_parser("summary", help="compare the variants with the measured angle")
+    summary.add_argument("--json", action="store_true")
+    derive = sub.add_parser("derive", help="derive the extension's inputs from the virtual bench tests")
+    derive.add_argument("--spheres", type=int, default=12,
+                        help="member spheres of the extended grain, even, 6-64 (default %(default)s)")
+    derive.add_argument("--profile", choices=("tiny", "fast", "paper"), default="tiny",
+                        help="profile of the bench runs (default %(default)s: the moduli of BENCH_TESTS.md)")
+    derive.add_argument("--workers", type=int, default=1, help="bench runs at a time (default %(default)s)")
+    bench = sub.add_parser("bench", help="the bench tests on the measured and the extended model (bench.md)")
+    bench.add_argument("--profile", choices=("tiny", "fast", "paper"), default="tiny",
+                       help="profile of the bench runs (default %(default)s)")
+    bench.add_argument("--workers", type=int, default=1, help="bench runs at a time (default %(default)s)")
+    for p in (run, summary, derive, bench):
+        p.add_argument("--results", type=Path, default=RESULTS, help="study folder (default %(default)s)")
+        p.add_argument("--measured", type=Path, default=MEASURED_CSV, help="measured data (default %(default)s)")
+
+
+def _model_error(args: argparse.Namespace) -> int:
+    """Run a variant or print the summary."""
+    if args.action == "run":
+        if args.seeds < 2:
+            raise InputError(f"--seeds: {args.seeds}; need at least 2 to show the run-to-run spread")
+        return model_error.run_variant(args.variant, args)
+    if args.action == "derive":
+        return extension.main(args, model_error.measured_factors(args.measured))
+    if args.action == "bench":
+        return extension.check_main(args, model_error.measured_factors(args.measured))
+    measured = load_measured(args.measured)
+    s = model_error.summarize(args.results, lookup(measured, "repose_angle"), measured)
+    path = model_error.folder(args.results) / "summary.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    # strict JSON: the sd and interval of a single run are null, not NaN
+    text = json.dumps(jsonable(s), indent=1, allow_nan=False)
+    atomic_write(path, text)
+    if args.json:
+        print(text)
+        return 0
+    if not s["variants"] and not s.get("reduced"):
+        print(f"no variant has finished runs under {model_error.folder(args.results)} "
+              "(python -m analysis model-error run VARIANT first)")
+    for name, v in s["variants"].items():
+        print(f"{name:9s} angle {v['mean_deg']:.2f} ± {_spread(v)} deg (n = {v['n']}), "
+              f"error {v['error_deg']:+.2f} deg ({v['error_pct']:+.1f} %)")
+    if "gain" in s:
+        g = s["gain"]
+        print(f"gain: |error| {g['abs_error_before_deg']:.2f} -> {g['abs_error_after_deg']:.2f} deg")
+    elif "gain_provisional" in s:
+        g = s["gain_provisional"]
+        print(f"gain so far ({g['n_measured']} and {g['n_extended']} runs, no Welch interval before 2 each): "
+              f"|error| {g['abs_error_before_deg']:.2f} -> {g['abs_error_after_deg']:.2f} deg, "
+              f"shift {g['mean_shift_deg']:+.2f} deg")
+    pooled = (s.get("gain") or s.get("gain_provisional") or {}).get("pooled")
+    if pooled:
+        print(f"gain, {_pooled_words(pooled)}")
+    flank = (s.get("gain") or {}).get("flanks")
+    if flank:
+        print(f"flanks' line fit: {_shift(flank)}; {_pooled_words(flank['pooled'])}")
+    for name, g in s.get("shifts", {}).items():
+        print(f"{name} against measured: {_shift(g)}")
+    reduced = s.get("reduced", {})
+    for name, v in reduced.get("variants", {}).items():
+        print(f"reduced heap: {name:11s} angle {v['mean_deg']:.2f} ± {_spread(v)} deg (n = {v['n']})")
+    for name, g in reduced.get("shifts", {}).items():
+        print(f"reduced heap: {name} against measured: {_shift(g)}")
+    for heap, where in ((s, ""), (reduced, "reduced heap: ")):
+        for term, t in heap.get("parts", {}).get("terms", {}).items():
+            print(f"{where}2 x 2 term {term}: {t['effect_deg']:+.2f} deg, 95 % CI [{t['ci95_deg'][0]:+.2f}, "
+                  f"{t['ci95_deg'][1]:+.2f}], p = {t['p_value']:.3g}")
+    return 0
+
+
+def _spread(variant: dict[str, Any]) -> str:
+    """A variant's run-to-run sd [deg] as text; '–' for a single run."""
+    sd = variant["sd_deg"]
+    return f"{sd:.2f}" if math.isfinite(sd) else "–"
+
+
+def _pooled_words(pooled: dict[str, Any]) -> str:
+    """A :func:`pooled_shift` result in words."""
+    lo, hi = pooled["mean_shift_ci95_deg"]
+    return (f"pooled variance (sd {pooled['sd_deg']:.2f} deg, {pooled['df']} df): shift "
+            f"{pooled['mean_shift_deg']:+.2f} deg, 95 % CI [{lo:+.2f}, {hi:+.2f}], p = {pooled['p']:.3g}")
+
+
+def _shift(gain: dict[str, Any]) -> str:
+    """The extended-minus-measured shift of the mean angle, with its Welch interval, in words."""
+    lo, hi = gain["mean_shift_ci95_deg"]
+    return (f"shift {gain['mean_shift_deg']:+.2f} deg, 95 % CI [{lo:+.2f}, {hi:+.2f}], "
+            f"Welch p = {gain['welch_p']:.3g}")
+
+
+# ------------------------------------------------------------------------------ stage
 
 def _report_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``stage report``."""
-    from analysis import report
-    from analysis.paths import RESULTS
-
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = report.__doc__
     parser.add_argument("--results", type=Path, default=RESULTS, help="study folder (default %(default)s)")
 
 
+def _report(args: argparse.Namespace) -> int:
+    """Write ``<results>/report.md``."""
+    print(f"[report] wrote {report.write_report(args.results)}")
+    return 0
+
+
+# stage -> (its options, its entry, one-line help); the entries take the parsed options.
+STAGES: dict[str, tuple[Arguments, Run, str]] = {
+    "pb": (_pb_stage_arguments, pb.main, "Plackett-Burman screening: run, screen, decide the significant factors"),
+    "steepest": (_steepest_stage_arguments, steepest.main,
+                 "steepest ascent over the significant factors: run, best step"),
+    "bbd": (_bbd_stage_arguments, bbd.main, "Box-Behnken around the best step: run, response surface, calibrated point"),
+    "verify": (_verify_stage_arguments, verify.main, "repeats at the calibrated point: errors and t-test"),
+    "report": (_report_arguments, _report, "write results/report.md from the stage files"),
+}
+# The overrides of each stage's automatic decisions, also offered by the chain (run_all.sh).
+DECISIONS: dict[str, Arguments] = {"pb": _pb_decisions, "steepest": _steepest_decisions, "bbd": _bbd_decisions}
+
+
+def _stage_arguments(parser: argparse.ArgumentParser) -> None:
+    """One sub-command per stage."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = stages.__doc__
+    sub = parser.add_subparsers(dest="stage", metavar="STAGE")
+    sub.required = True
+    for name, (arguments, _, help_text) in STAGES.items():
+        arguments(sub.add_parser(name, help=help_text, description=help_text))
+
+
 def _stage(args: argparse.Namespace) -> int:
     """Run the stage; failed runs give exit status 1 with their names."""
-    from analysis.study.stages.common import StageFailed
-
     try:
-        if args.stage == "report":
-            from analysis import report
-
-            print(f"[report] wrote {report.write_report(args.results)}")
-            return 0
-        return int(importlib.import_module(STAGE_MODULES[args.stage][0]).main(args) or 0)
-    except StageFailed as exc:
+        return int(STAGES[args.stage][1](args) or 0)
+    except common.StageFailed as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
@@ -453,7 +746,7 @@ def _stage(args: argparse.Namespace) -> int:
 
 # ------------------------------------------------------------------------------ chain (run_all.sh)
 
-CHAIN: tuple[str, ...] = ("pb", "steepest", "bbd", "verify")
+CHAIN: tuple[str, ...] = common.STAGES  # pb, steepest, bbd, verify; then the report
 
 
 def _stage_name(text: str) -> str:
@@ -464,37 +757,29 @@ def _stage_name(text: str) -> str:
 
 def _chain_arguments(parser: argparse.ArgumentParser) -> None:
     """The stages' shared options, ``--stop-after`` and each stage's overrides of its decisions."""
-    from analysis.study import stages
-    from analysis.study.stages import common
-
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.description = ("Runs (or resumes) the calibration study and writes RESULTS/report.md: the stages "
                           f"{', '.join(CHAIN)}, then the report (also when a stage stops early). Each stage can "
                           "also be run alone: python -m analysis stage NAME --help.")
     parser.epilog = stages.__doc__
-    common.add_common(parser)
+    _common_arguments(parser)
     parser.add_argument("--stop-after", type=_stage_name, metavar="STAGE",
                         help=f"stop after this stage ({', '.join(CHAIN)}); the report is still written")
-    for name in CHAIN:
-        module = importlib.import_module(STAGE_MODULES[name][0])
-        if hasattr(module, "add_decisions"):
-            module.add_decisions(parser.add_argument_group(
-                f"stage {name}: overrides of its automatic decisions (each printed with its reason and "
-                "written into the report)"))
+    for name, decisions in DECISIONS.items():
+        decisions(parser.add_argument_group(f"stage {name}: overrides of its automatic decisions (each printed "
+                                            "with its reason and written into the report)"))
 
 
 def _stage_namespace(stage: str, args: argparse.Namespace) -> argparse.Namespace:
     """The options of ``stage NAME``: its own defaults, overridden by the chain's options it knows."""
     parser = argparse.ArgumentParser(add_help=False)
-    importlib.import_module(STAGE_MODULES[stage][0]).add_arguments(parser)
+    STAGES[stage][0](parser)
     own = vars(parser.parse_args([]))
     return argparse.Namespace(**{**own, **{k: v for k, v in vars(args).items() if k in own}}, stage=stage)
 
 
 def _write_report_after_stop(results: Path) -> None:
     """The report of what is done, after a stage stopped; its own failure is said, not raised."""
-    from analysis import report
-
     try:
         print(f"[report] wrote {report.write_report(results)}")
     except Exception as exc:  # the stage's exit status is the one that counts; say why there is no report
@@ -503,8 +788,6 @@ def _write_report_after_stop(results: Path) -> None:
 
 def _chain(args: argparse.Namespace) -> int:
     """Run the stages in order (stopping after ``--stop-after``), then the report; the first failure's status."""
-    from analysis import report
-
     for stage in CHAIN:
         print(f"== stage {stage}", file=sys.stderr, flush=True)
         try:
@@ -519,20 +802,7 @@ def _chain(args: argparse.Namespace) -> int:
             return status
         if stage == args.stop_after:
             break
-    print(f"[report] wrote {report.write_report(args.results)}")
-    return 0
-
-
-# ------------------------------------------------------------------------------ commands of other layers
-
-def _delegate(module_name: str) -> tuple[Arguments, Run]:
-    """A command whose options and entry still live in its own module (imported when invoked)."""
-    def arguments(parser: argparse.ArgumentParser) -> None:
-        importlib.import_module(module_name).add_arguments(parser)
-
-    def run(args: argparse.Namespace) -> int:
-        return int(importlib.import_module(module_name).main(args) or 0)
-    return arguments, run
+    return _report(args)
 
 
 # command -> (options, entry, one-line help)
@@ -544,11 +814,11 @@ COMMANDS: dict[str, tuple[Arguments, Run, str]] = {
     "figures": (_figures_arguments, _figures, "write the PNG figures of a stage"),
     "discrepancy": (_discrepancy_arguments, _discrepancy,
                     "model-error study: what explains simulated vs. measured"),
-    "model-error": (*_delegate("analysis.study.model_error"),
+    "model-error": (_model_error_arguments, _model_error,
                     "model-error study: repose runs with measured inputs, before and after the extension"),
-    "calibrate": (*_delegate("analysis.study.calibrate"),
+    "calibrate": (_calibrate_arguments, _calibrate,
                   "sequential calibration to a measured angle in few runs, with the consistent set"),
-    "run": (*_delegate("analysis.study.driver"),
+    "run": (_run_arguments, _run,
             "run every row of a design table (one per-run process per row; resumable)"),
     "chain": (_chain_arguments, _chain, "the whole study: every stage in order, then the report (run_all.sh)"),
     "stage": (_stage_arguments, _stage,

@@ -8,7 +8,7 @@ Layers of ``analysis`` (a module may import its own layer and those below it, ne
 2. ``figures``: the plots;
 3. ``study``: everything that runs simulations or writes ``results/``;
 4. ``report``: reads the study's files, writes ``report.md``;
-5. ``cli`` (and ``__main__``): the command line.
+5. ``cli`` (and ``__main__``): the command line, the only module that imports ``argparse``.
 
 Across the repository: nothing in ``analysis`` imports ``benchmarks`` or ``tests``; no
 benchmark imports ``tests``; nothing but ``analysis/contract.py`` reads ``yade_scripts/``
@@ -129,6 +129,8 @@ def violations(rel: str, source: str) -> list[str]:
                 found.append(f"{where}: the package imports {name}")
             if own == "stats" and top in STATS_FORBIDDEN_IMPORTS:
                 found.append(f"{where}: stats imports {top}")
+            elif own != "cli" and top == "argparse":
+                found.append(f"{where}: {own} imports argparse (only analysis.cli parses options)")
         if rel.startswith("benchmarks/") and top == "tests":
             found.append(f"{where}: a benchmark imports {name}")
         if top in YADE_MODULES and rel != "analysis/contract.py" and rel not in YADE_SIDE:
@@ -175,6 +177,8 @@ def test_the_layers_are_all_there() -> None:
     ("analysis/stats/bad.py", "def f(df, p):\n    df.to_csv(p)\n", "stats writes a file"),
     ("analysis/stats/bad.py", "def f(p):\n    open(p, 'w')\n", "stats writes a file"),
     ("analysis/study/bad.py", "from analysis.report import build_report\n", "study imports analysis.report"),
+    ("analysis/study/bad.py", "import argparse\n", "study imports argparse (only analysis.cli parses options)"),
+    ("analysis/report/bad.py", "from argparse import Namespace\n", "report imports argparse"),
     ("analysis/report/bad.py", "from analysis import cli\n", "report imports analysis.cli"),
     ("analysis/tables.py", "from analysis.stats import rsm\n", "base imports analysis.stats"),
     ("analysis/report/bad.py", "from benchmarks import fidelity\n", "the package imports benchmarks"),

@@ -5,7 +5,6 @@ and its Welch interval are checked against a hand computation.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
 from pathlib import Path
@@ -14,6 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from analysis.cli import main as cli_main
 from analysis.study import model_error as M
 from analysis.errors import InputError
 
@@ -242,8 +242,7 @@ def test_run_without_grain_record_has_no_grain(tmp_path: Path) -> None:
 def test_single_run_summary_is_strict_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     # one finished run has no sd: the file must hold null (NaN is not JSON) and the text a dash
     write_variant(tmp_path, "measured", [30.0])
-    args = argparse.Namespace(action="summary", results=tmp_path, measured=M.MEASURED_CSV, json=False)
-    assert M.main(args) == 0
+    assert cli_main(["model-error", "summary", "--results", str(tmp_path)]) == 0
     assert "30.00 ± – deg (n = 1)" in capsys.readouterr().out
     text = (M.folder(tmp_path) / "summary.json").read_text()
     s = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))

@@ -9,3 +9,8 @@
 ``extension``    the extended model's inputs from the virtual bench tests
 ``fidelity``     the fidelity studies of the ``fast`` profile (``benchmarks/fidelity.py`` runs them)
 """
+from typing import Any
+
+# The parsed options of a command, as analysis.cli hands them over (an argparse.Namespace:
+# one attribute per option, named as the option). The study never parses options itself.
+Options = Any

@@ -79,7 +79,6 @@ Simulations
 """
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from dataclasses import asdict, dataclass
@@ -92,15 +91,15 @@ from scipy import optimize, stats
 from scipy.stats import qmc
 
 from analysis import contract
-from analysis.stats import analytic_response
-from analysis.stats.designs import derive_seeds
 from analysis.errors import InputError
 from analysis.fileio import atomic_write
+from analysis.stats import analytic_response
+from analysis.stats.designs import derive_seeds
 from analysis.stats.gp import GaussianProcess
-from analysis.paths import FACTORS_CSV
-from analysis.tables import jsonable, parse_assignments, parse_list, print_json, read_table
 from analysis.stats.verification import verify_values
 from analysis.study import driver
+from analysis.tables import jsonable, parse_list, read_table
+
 
 # Simulator: design rows (actual parameter columns by name, run_id, seed) ->
 # run_id, status ("ok"/"failed") and angle_height_deg (degrees), one row per run.
@@ -758,68 +757,3 @@ def make_simulator(settings: Settings, out: Path) -> Simulator:
 
 
 # ---------------------------------------------------------------- command line
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``python -m analysis calibrate``."""
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = __doc__
-    parser.add_argument("--target", type=float, required=True, help="measured repose angle to reach, degrees")
-    parser.add_argument("--out", type=Path, required=True, help="calibration folder (created; rerun to resume)")
-    parser.add_argument("--factors", default=",".join(DEFAULT_FACTORS),
-                        help="factors to calibrate, by symbol (default %(default)s)")
-    parser.add_argument("--region", default="bbd",
-                        help="bbd (default: the paper's E 0.20-0.40, F 0.31-0.45, G 0.04-0.10), table2, or "
-                             "SYM=LOW:HIGH,... (others as bbd)")
-    parser.add_argument("--fixed",
-                        help="values of factors not calibrated, e.g. A=0.25,H=0.11 (default: Table 2 middle)")
-    parser.add_argument("--budget", type=int, default=12,
-                        help="total simulations, verification included (default %(default)s)")
-    parser.add_argument("--initial", type=int, help="runs of the initial design (default max(k+2, 2k) for k factors)")
-    parser.add_argument("--verify-runs", type=int, default=3, help="repeats at the chosen point (default %(default)s)")
-    parser.add_argument("--noise-sd", type=float, default=0.5,
-                        help="expected seed-to-seed sd of one angle, degrees (prior median; default %(default)s)")
-    parser.add_argument("--target-sd", type=float,
-                        help="standard uncertainty of the measured angle, degrees (default: --tolerance-pct of it)")
-    parser.add_argument("--tolerance-pct", type=float, default=1.0,
-                        help="relative error of the verification mean counted as reached, %% (default %(default)s)")
-    parser.add_argument("--level", type=float, default=0.95,
-                        help="coverage of intervals and consistent set (default %(default)s)")
-    parser.add_argument("--profile", help="simulation profile passed to the driver (e.g. fast, paper)")
-    parser.add_argument("--seed", type=int, default=0, help="base of run seeds and proposals (default %(default)s)")
-    parser.add_argument("--factors-csv", type=Path, default=FACTORS_CSV, help="factors table (default %(default)s)")
-    parser.add_argument("--json", action="store_true", help="print the result as JSON")
-
-
-def main(args: argparse.Namespace) -> int:
-    """Run or resume the calibration and print its result."""
-    factors_table = contract.factors(args.factors_csv)
-    settings = make_settings(
-        factors_table, args.target, parse_list(args.factors, "--factors"), args.region,
-        parse_assignments(args.fixed, "--fixed") if args.fixed else None, args.budget, args.initial,
-        args.verify_runs, args.noise_sd, args.target_sd, args.tolerance_pct, args.level, args.seed,
-        "driver", "paper", args.profile,
-    )
-    result = run_calibration(settings, make_simulator(settings, args.out), args.out, factors_table)
-    if args.json:
-        print_json(result)
-        return 0
-    c, v = result["chosen"], result["verification"]
-    print("chosen point: " + ", ".join(f"{s}={c[s]:.4g}" for s in result["factors"]))
-    print(f"predicted {result['predicted_deg']:.3f} deg, {100 * result['level']:g}% interval of the mean "
-          f"[{result['interval_mean_deg'][0]:.3f}, {result['interval_mean_deg'][1]:.3f}], of one run "
-          f"[{result['interval_new_run_deg'][0]:.3f}, {result['interval_new_run_deg'][1]:.3f}]")
-    print(f"simulations: {result['n_simulations']} of {result['budget']} ({result['n_initial']} initial, "
-          f"{result['n_sequential']} sequential, {result['n_verify']} verification)")
-    if "mean" in v:
-        angles = ", ".join(f"{a:.3f}" for a in v["angles_deg"])
-        print(f"verification: {angles} deg, mean {v['mean']:.3f}; error of the mean "
-              f"{v['relative_error_of_mean_pct']:.3f} %, mean relative error {v['mean_relative_error_pct']:.3f} %")
-    print(f"reached: {'yes' if result['reached'] else 'no'} ({result['rule']})")
-    cs = result["consistent_set"]
-    if cs["extent"][result["factors"][0]] is not None:
-        print(f"consistent set ({100 * cs['share_of_region']:.1f} % of the region): "
-              + ", ".join(f"{s} {lo:.4g}..{hi:.4g}" for s, (lo, hi) in cs["extent"].items()))
-    else:
-        print("consistent set: empty")
-    print(f"files: {args.out}")
-    return 0

@@ -54,7 +54,6 @@ Exit status: 0 every row ok; 1 some row failed (the summary names them); 2 bad i
 """
 from __future__ import annotations
 
-import argparse
 import fcntl
 import json
 import math
@@ -76,11 +75,13 @@ import pandas as pd
 
 from analysis import contract
 from analysis.contract import RESULT_COLUMNS
-from analysis.stats.designs import DUMMIES_DEFAULT
 from analysis.errors import InputError
 from analysis.fileio import atomic_write
 from analysis.paths import FACTORS_CSV, REPOSE_SCRIPT, YADE_PYTHON
+from analysis.stats.designs import DUMMIES_DEFAULT
+from analysis.study import Options
 from analysis.tables import SYMBOL_RE, numeric_column, read_table, require_columns
+
 
 COMMAND_ENV = "QUINOA_REPOSE_COMMAND"
 SUPERSEDED = "_superseded"
@@ -784,45 +785,7 @@ def summary(result: DesignResult, label: str) -> str:
     return text
 
 
-def add_run_options(parser: argparse.ArgumentParser) -> None:
-    """``--profile``, ``--workers``, ``--threads``, ``--timeout``, ``--scheduler``, ``--set`` (shared with the stages)."""
-    parser.add_argument("--profile", default=contract.DEFAULT_PROFILE, choices=sorted(contract.PROFILES),
-                        help="profile of yade_scripts/params.py (default %(default)s)")
-    parser.add_argument("--workers", type=int, help="runs at a time here (default: one per core)")
-    parser.add_argument("--threads", type=int, default=1,
-                        help="YADE threads per run (OMP_NUM_THREADS; default 1, right for sweeps; more "
-                        "for a lone long run)")
-    parser.add_argument("--timeout", type=float, help="wall-time limit of one run in seconds (default: none)")
-    parser.add_argument("--scheduler", help="Dask distributed scheduler address, e.g. tcp://10.0.0.5:8786 "
-                        "(the cluster's workers replace --workers)")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                        help="a setting of params.py for every row, e.g. --set max_time_s=20 (repeatable)")
-
-
-def run_options(args: argparse.Namespace) -> RunOptions:
-    """:class:`RunOptions` from the parsed options of :func:`add_run_options`."""
+def run_options(args: Options) -> RunOptions:
+    """:class:`RunOptions` from the parsed options of the run options of ``python -m analysis run`` (:mod:`analysis.cli`)."""
     return RunOptions(args.profile, args.workers, args.timeout, args.scheduler, parse_overrides(args.set),
                       args.threads)
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``python -m analysis run``."""
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = __doc__
-    parser.add_argument("design", type=Path, help="design table (CSV, analysis/stats/designs.py layout)")
-    parser.add_argument("--out", type=Path, required=True, help="folder of the run folders and responses.csv")
-    add_run_options(parser)
-
-
-def main(args: argparse.Namespace) -> int:
-    """Run the design and print the summary; 1 if any row failed."""
-    options = run_options(args)
-    try:
-        result = run_design(args.design, args.out, options)
-    except KeyboardInterrupt:
-        print("interrupted: the runs in flight were killed; run the same command again to resume",
-              file=sys.stderr)
-        return 130
-    print(summary(result, str(args.out)))
-    print(f"responses: {args.out / RESPONSES}")
-    return 1 if result.failed else 0

@@ -41,7 +41,6 @@ reused, so a killed derivation resumes, and a changed input runs again.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -53,10 +52,12 @@ import numpy as np
 
 from analysis import contract
 from analysis.errors import InputError
-from analysis.study import driver
 from analysis.fileio import atomic_write
 from analysis.measured import load_measured, lookup
 from analysis.paths import YADE_PYTHON, YADE_SCRIPTS
+from analysis.study import Options
+from analysis.study import driver
+
 
 BENCH_SCRIPT = YADE_SCRIPTS / "bench_tests.py"
 # The extension's bounds for inverted inputs (inside params.py's (0, 1] and [0, inf)).
@@ -411,7 +412,7 @@ def _check_workers(workers: int) -> None:
         raise InputError(f"--workers: {workers}; need at least 1")
 
 
-def check_main(args: argparse.Namespace, base_factors: dict[str, float]) -> int:
+def check_main(args: Options, base_factors: dict[str, float]) -> int:
     """``model-error bench``: the bench tests of the measured and the extended model, ``bench.md``.
 
     Parameters
@@ -446,7 +447,7 @@ def check_main(args: argparse.Namespace, base_factors: dict[str, float]) -> int:
     return 0
 
 
-def main(args: argparse.Namespace, base_factors: dict[str, float]) -> int:
+def main(args: Options, base_factors: dict[str, float]) -> int:
     """``model-error derive``: write ``model_error/extension.json``.
 
     Parameters

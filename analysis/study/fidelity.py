@@ -44,8 +44,9 @@ from scipy import stats
 
 from analysis import contract
 from analysis.fileio import atomic_write
-from analysis.study import driver
 from analysis.stats import designs
+from analysis.study import driver
+
 
 REDUCED = contract.REDUCED_HEAP
 # E, F, G [1] of each point; the paper's calibrated point is that of results/paper_full.

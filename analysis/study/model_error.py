@@ -47,7 +47,6 @@ same quantities from the measured data) compare the grain itself.
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import math
@@ -60,13 +59,15 @@ import statsmodels.formula.api as smf
 from scipy import stats
 
 from analysis import contract
-from analysis.study import driver, extension
-from analysis.stats import designs
 from analysis.errors import InputError
 from analysis.fileio import atomic_write
 from analysis.measured import load_measured, lookup
-from analysis.paths import MEASURED_CSV, RESULTS
-from analysis.tables import jsonable, read_table, require_columns
+from analysis.paths import MEASURED_CSV
+from analysis.stats import designs
+from analysis.study import Options
+from analysis.study import driver
+from analysis.tables import read_table, require_columns
+
 
 VARIANTS = ("measured", "extended", "shape_only", "inputs_only")
 HEAPS = ("full", "reduced")
@@ -134,7 +135,7 @@ def design(point: dict[str, float], seeds: int) -> pd.DataFrame:
     return designs.verification(factors, by_symbol, n_repeats=seeds, base_seed=BASE_SEED)
 
 
-def run_variant(variant: str, args: argparse.Namespace) -> int:
+def run_variant(variant: str, args: Options) -> int:
     """Run (or resume) one variant; 0 when every run finished."""
     point, settings, source = variant_inputs(variant, args.results, args.measured)
     if args.heap == "reduced":
@@ -344,106 +345,3 @@ def summarize(results: Path, target: float, measured: pd.DataFrame | None = None
     if reduced["variants"]:
         out["reduced"] = {"settings": contract.REDUCED_HEAP, **reduced}
     return out
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``python -m analysis model-error``."""
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = __doc__
-    sub = parser.add_subparsers(dest="action", metavar="ACTION")
-    sub.required = True
-    run = sub.add_parser("run", help="run one variant's repose runs")
-    run.add_argument("variant", choices=VARIANTS)
-    run.add_argument("--seeds", type=int, default=3, help="repeats, each its own seed (default %(default)s)")
-    run.add_argument("--heap", choices=HEAPS, default="full",
-                     help="full: the paper's 50 mm chassis; reduced: params.REDUCED_HEAP (default %(default)s)")
-    driver.add_run_options(run)
-    summary = sub.add_parser("summary", help="compare the variants with the measured angle")
-    summary.add_argument("--json", action="store_true")
-    derive = sub.add_parser("derive", help="derive the extension's inputs from the virtual bench tests")
-    derive.add_argument("--spheres", type=int, default=12,
-                        help="member spheres of the extended grain, even, 6-64 (default %(default)s)")
-    derive.add_argument("--profile", choices=("tiny", "fast", "paper"), default="tiny",
-                        help="profile of the bench runs (default %(default)s: the moduli of BENCH_TESTS.md)")
-    derive.add_argument("--workers", type=int, default=1, help="bench runs at a time (default %(default)s)")
-    bench = sub.add_parser("bench", help="the bench tests on the measured and the extended model (bench.md)")
-    bench.add_argument("--profile", choices=("tiny", "fast", "paper"), default="tiny",
-                       help="profile of the bench runs (default %(default)s)")
-    bench.add_argument("--workers", type=int, default=1, help="bench runs at a time (default %(default)s)")
-    for p in (run, summary, derive, bench):
-        p.add_argument("--results", type=Path, default=RESULTS, help="study folder (default %(default)s)")
-        p.add_argument("--measured", type=Path, default=MEASURED_CSV, help="measured data (default %(default)s)")
-
-
-def main(args: argparse.Namespace) -> int:
-    """Run a variant or print the summary."""
-    if args.action == "run":
-        if args.seeds < 2:
-            raise InputError(f"--seeds: {args.seeds}; need at least 2 to show the run-to-run spread")
-        return run_variant(args.variant, args)
-    if args.action == "derive":
-        return extension.main(args, measured_factors(args.measured))
-    if args.action == "bench":
-        return extension.check_main(args, measured_factors(args.measured))
-    measured = load_measured(args.measured)
-    s = summarize(args.results, lookup(measured, "repose_angle"), measured)
-    path = folder(args.results) / "summary.json"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    # strict JSON: the sd and interval of a single run are null, not NaN
-    text = json.dumps(jsonable(s), indent=1, allow_nan=False)
-    atomic_write(path, text)
-    if args.json:
-        print(text)
-        return 0
-    if not s["variants"] and not s.get("reduced"):
-        print(f"no variant has finished runs under {folder(args.results)} "
-              "(python -m analysis model-error run VARIANT first)")
-    for name, v in s["variants"].items():
-        print(f"{name:9s} angle {v['mean_deg']:.2f} ± {spread(v)} deg (n = {v['n']}), "
-              f"error {v['error_deg']:+.2f} deg ({v['error_pct']:+.1f} %)")
-    if "gain" in s:
-        g = s["gain"]
-        print(f"gain: |error| {g['abs_error_before_deg']:.2f} -> {g['abs_error_after_deg']:.2f} deg")
-    elif "gain_provisional" in s:
-        g = s["gain_provisional"]
-        print(f"gain so far ({g['n_measured']} and {g['n_extended']} runs, no Welch interval before 2 each): "
-              f"|error| {g['abs_error_before_deg']:.2f} -> {g['abs_error_after_deg']:.2f} deg, "
-              f"shift {g['mean_shift_deg']:+.2f} deg")
-    pooled = (s.get("gain") or s.get("gain_provisional") or {}).get("pooled")
-    if pooled:
-        print(f"gain, {pooled_words(pooled)}")
-    flank = (s.get("gain") or {}).get("flanks")
-    if flank:
-        print(f"flanks' line fit: {shift(flank)}; {pooled_words(flank['pooled'])}")
-    for name, g in s.get("shifts", {}).items():
-        print(f"{name} against measured: {shift(g)}")
-    reduced = s.get("reduced", {})
-    for name, v in reduced.get("variants", {}).items():
-        print(f"reduced heap: {name:11s} angle {v['mean_deg']:.2f} ± {spread(v)} deg (n = {v['n']})")
-    for name, g in reduced.get("shifts", {}).items():
-        print(f"reduced heap: {name} against measured: {shift(g)}")
-    for heap, where in ((s, ""), (reduced, "reduced heap: ")):
-        for term, t in heap.get("parts", {}).get("terms", {}).items():
-            print(f"{where}2 x 2 term {term}: {t['effect_deg']:+.2f} deg, 95 % CI [{t['ci95_deg'][0]:+.2f}, "
-                  f"{t['ci95_deg'][1]:+.2f}], p = {t['p_value']:.3g}")
-    return 0
-
-
-def spread(variant: dict[str, Any]) -> str:
-    """A variant's run-to-run sd [deg] as text; '–' for a single run."""
-    sd = variant["sd_deg"]
-    return f"{sd:.2f}" if math.isfinite(sd) else "–"
-
-
-def pooled_words(pooled: dict[str, Any]) -> str:
-    """A :func:`pooled_shift` result in words."""
-    lo, hi = pooled["mean_shift_ci95_deg"]
-    return (f"pooled variance (sd {pooled['sd_deg']:.2f} deg, {pooled['df']} df): shift "
-            f"{pooled['mean_shift_deg']:+.2f} deg, 95 % CI [{lo:+.2f}, {hi:+.2f}], p = {pooled['p']:.3g}")
-
-
-def shift(gain: dict[str, Any]) -> str:
-    """The extended-minus-measured shift of the mean angle, with its Welch interval, in words."""
-    lo, hi = gain["mean_shift_ci95_deg"]
-    return (f"shift {gain['mean_shift_deg']:+.2f} deg, 95 % CI [{lo:+.2f}, {hi:+.2f}], "
-            f"Welch p = {gain['welch_p']:.3g}")

@@ -18,17 +18,15 @@ reduced models, optimum), ``decisions.json`` (levels, reduced model, optimum),
 """
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 import pandas as pd
 
 from analysis import contract, figures
+from analysis.errors import InputError
 from analysis.stats import rsm
 from analysis.stats.designs import box_behnken
-from analysis.errors import InputError
-from analysis.study.stages.common import (RESPONSE, add_common, announce, decision, read_csv, read_json,
-                                    run_stage_design, stage_dir, target_of, write_json)
+from analysis.study import Options
+from analysis.study.stages.common import RESPONSE, announce, decision, read_csv, read_json, run_stage_design, stage_dir, target_of, write_json
 from analysis.tables import parse_assignments
 
 
@@ -121,25 +119,7 @@ def choose_optimum(analysis: dict, reduced: rsm.ModelFit, override: dict[str, fl
     return d
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``stage bbd``."""
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = __doc__
-    add_common(parser)
-    parser.add_argument("--centre", type=int, default=3, help="centre points (default %(default)s, as the paper)")
-    add_decisions(parser)
-
-
-def add_decisions(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
-    """The options that override this stage's automatic decisions (also offered by ``run_all.sh``)."""
-    parser.add_argument("--reduce-alpha", type=float, default=0.10, help="model-reduction level (default %(default)s)")
-    parser.add_argument("--rule", choices=("centre", "reference"), default="centre",
-                        help="which point of the target surface (default: closest to the design centre)")
-    parser.add_argument("--reference", help="with --rule reference: e.g. E=0.468,F=0.545,G=0.141")
-    parser.add_argument("--optimum", help="override: the calibrated point, e.g. E=0.26,F=0.38,G=0.08")
-
-
-def main(args: argparse.Namespace) -> int:
+def main(args: Options) -> int:
     """Run the Box-Behnken design, fit, reduce and solve for the target."""
     target = target_of(args)
     reference = rsm.parse_reference(args.rule, args.reference)

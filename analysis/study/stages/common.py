@@ -9,7 +9,6 @@ again regenerates the same design, and the driver skips the runs already done.
 """
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 from typing import Any
@@ -17,13 +16,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from analysis.study import driver
 from analysis.errors import InputError
 from analysis.fileio import write_if_changed
-from analysis.provenance import provenance
 from analysis.measured import load_measured, lookup
-from analysis.paths import RESULTS
+from analysis.provenance import provenance
+from analysis.study import Options
+from analysis.study import driver
 from analysis.tables import jsonable
+
 
 STAGES: tuple[str, ...] = ("pb", "steepest", "bbd", "verify")
 RESPONSE = "angle_height_deg"  # the paper's Eq. (1) angle [deg]
@@ -44,20 +44,7 @@ def stage_dir(results: Path, stage: str) -> Path:
     return Path(results) / stage
 
 
-def add_common(parser: argparse.ArgumentParser, runs: bool = True, target: bool = True) -> None:
-    """``--results``, and for stages that simulate the run options, ``--base-seed``, ``--target``."""
-    parser.add_argument("--results", type=Path, default=RESULTS, help="study folder (default %(default)s)")
-    if runs:
-        parser.add_argument("--base-seed", type=int, default=BASE_SEED,
-                            help="base of the per-run seeds (default %(default)s, as doe_tables/)")
-        driver.add_run_options(parser)
-    if target:
-        parser.add_argument("--target", type=float, default=None,
-                            help="measured repose angle to calibrate to [deg] "
-                                 "(default: doe_tables/measured.csv, 28.14)")
-
-
-def target_of(args: argparse.Namespace) -> float:
+def target_of(args: Options) -> float:
     """``--target`` or the measured angle."""
     return measured_angle() if args.target is None else float(args.target)
 
@@ -99,7 +86,7 @@ def announce(stage: str, name: str, d: dict[str, Any]) -> None:
           f"    to override: {d['override']}")
 
 
-def run_stage_design(stage: str, table: pd.DataFrame, args: argparse.Namespace,
+def run_stage_design(stage: str, table: pd.DataFrame, args: Options,
                      require_all: bool = True) -> pd.DataFrame:
     """Write the stage's design, run it with the driver, return ``responses.csv``.
 
@@ -110,7 +97,7 @@ def run_stage_design(stage: str, table: pd.DataFrame, args: argparse.Namespace,
     table
         The design table.
     args
-        Parsed options of :func:`add_common`.
+        The stage's parsed options (:mod:`analysis.cli`): ``results``, ``base_seed`` and the run options.
     require_all
         Raise :class:`StageFailed` if any run failed (otherwise the caller decides).
 

@@ -15,15 +15,14 @@ Writes ``<results>/pb/``: ``design.csv``, runs, ``responses.csv``, ``screening.j
 """
 from __future__ import annotations
 
-import argparse
-
 from analysis import contract, figures
-from analysis.stats import screening
-from analysis.stats.designs import DUMMIES_DEFAULT, plackett_burman
 from analysis.errors import InputError
-from analysis.study.stages.common import (RESPONSE, add_common, announce, decision, run_stage_design, stage_dir,
-                                    write_json, write_text)
+from analysis.stats import screening
+from analysis.stats.designs import plackett_burman
+from analysis.study import Options
+from analysis.study.stages.common import RESPONSE, announce, decision, run_stage_design, stage_dir, write_json, write_text
 from analysis.tables import parse_list
+
 
 MIN_FACTORS = 3  # a Box-Behnken design needs at least 3 factors
 
@@ -72,24 +71,7 @@ def choose_significant(result: dict, override: list[str] | None, factors: list[s
     return decision(sorted(chosen), reason, flag, automatic=True)
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``stage pb``."""
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = __doc__
-    add_common(parser, target=False)
-    parser.add_argument("--factors", help="screened factors (default: all of factors.csv)")
-    parser.add_argument("--dummies", default=",".join(DUMMIES_DEFAULT), help="dummy columns (default %(default)s)")
-    parser.add_argument("--centre", type=int, default=1, help="centre points (default %(default)s)")
-    add_decisions(parser)
-
-
-def add_decisions(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
-    """The options that override this stage's automatic decisions (also offered by ``run_all.sh``)."""
-    parser.add_argument("--screen-alpha", type=float, default=0.05, help="significance level (default %(default)s)")
-    parser.add_argument("--significant", help="override: the factors that go on, e.g. E,F,G")
-
-
-def main(args: argparse.Namespace) -> int:
+def main(args: Options) -> int:
     """Run and screen the PB design; decide the significant factors."""
     factors = contract.factors()
     symbols = parse_list(args.factors, "--factors") if args.factors else list(factors.index)

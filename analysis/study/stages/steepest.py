@@ -20,16 +20,14 @@ Writes ``<results>/steepest/``: ``design.csv``, runs, ``responses.csv``,
 """
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 import pandas as pd
 
 from analysis import contract, figures
-from analysis.stats.designs import steepest_ascent
 from analysis.errors import InputError
-from analysis.study.stages.common import (RESPONSE, StageFailed, add_common, announce, decision, ok_rows, read_json,
-                                    run_stage_design, stage_dir, target_of, write_json)
+from analysis.stats.designs import steepest_ascent
+from analysis.study import Options
+from analysis.study.stages.common import RESPONSE, StageFailed, announce, decision, ok_rows, read_json, run_stage_design, stage_dir, target_of, write_json
 from analysis.tables import parse_assignments
 
 
@@ -90,23 +88,7 @@ def choose_step(steps: np.ndarray, rel: np.ndarray, failed: list[int], override:
     return decision(best, f"lowest relative error to the target: {table}{skipped}", "--best-step K", automatic=True)
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``stage steepest``."""
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = __doc__
-    add_common(parser)
-    parser.add_argument("--steps", type=int, default=6, help="points on the path (default %(default)s, as the paper)")
-    add_decisions(parser)
-
-
-def add_decisions(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
-    """The options that override this stage's automatic decisions (also offered by ``run_all.sh``)."""
-    parser.add_argument("--start", help="override: actual values at step 1, e.g. E=0.2,F=0.31,G=0.04")
-    parser.add_argument("--end", help="override: actual values at the last step, e.g. E=0.7,F=0.66,G=0.19")
-    parser.add_argument("--best-step", type=int, help="override: the step that centres the Box-Behnken design")
-
-
-def main(args: argparse.Namespace) -> int:
+def main(args: Options) -> int:
     """Run the path and choose its best step."""
     target = target_of(args)
     pb = stage_dir(args.results, "pb")

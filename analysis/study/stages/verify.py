@@ -14,20 +14,20 @@ Writes ``<results>/verify/``: ``design.csv``, runs, ``responses.csv``, ``verify.
 """
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import matplotlib
+
 
 matplotlib.use("Agg")  # files only
 import matplotlib.pyplot as plt
 import numpy as np
 
+from analysis.study import Options
 from analysis import contract, figures
 from analysis.stats import verification
 from analysis.stats.designs import verification as verification_design
-from analysis.study.stages.common import (RESPONSE, add_common, read_json, run_stage_design, stage_dir,
-                                    target_of, write_json)
+from analysis.study.stages.common import RESPONSE, read_json, run_stage_design, stage_dir, target_of, write_json
 
 
 def predicted_vs_simulated(angles: np.ndarray, run_ids: list[str], predicted: float, interval: list[float],
@@ -66,16 +66,7 @@ def predicted_vs_simulated(angles: np.ndarray, run_ids: list[str], predicted: fl
     return figures.save_figure(fig, out)
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``stage verify``."""
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = __doc__
-    add_common(parser)
-    parser.add_argument("--repeats", type=int, default=3, help="runs at the point (default %(default)s, as the paper)")
-    parser.add_argument("--alpha", type=float, default=0.05, help="t-test level (default %(default)s)")
-
-
-def main(args: argparse.Namespace) -> int:
+def main(args: Options) -> int:
     """Run the repeats and compare them with the target."""
     target = target_of(args)
     optimum = read_json(stage_dir(args.results, "bbd") / "decisions.json", "bbd")["optimum"]
