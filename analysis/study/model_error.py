@@ -72,12 +72,6 @@ from analysis.tables import read_table, require_columns
 VARIANTS = ("measured", "extended", "shape_only", "inputs_only")
 HEAPS = ("full", "reduced")
 BASE_SEED = 20241213
-# parameter name -> (quantity, pair) in measured.csv; Poisson's ratios were not measured.
-MEASURED_INPUTS = {
-    "mu_s_qq": ("static_friction", "quinoa-quinoa"), "mu_s_qp": ("static_friction", "quinoa-PLA"),
-    "mu_r_qq": ("rolling_friction", "quinoa-quinoa"), "mu_r_qp": ("rolling_friction", "quinoa-PLA"),
-    "restitution_qq": ("restitution", "quinoa-quinoa"), "restitution_qp": ("restitution", "quinoa-PLA"),
-}
 
 
 def folder(results: Path) -> Path:
@@ -93,12 +87,11 @@ def variant_folder(results: Path, variant: str, heap: str = "full") -> Path:
 
 
 def measured_factors(measured_csv: Path = MEASURED_CSV) -> dict[str, float]:
-    """The eight inputs A-H from the measurements (Poisson's ratios at Table 2's middle)."""
-    m = load_measured(measured_csv)
-    factors = contract.factors()
-    out = {row["name"]: float(row["centre"]) for _, row in factors.iterrows()}
-    out.update({name: lookup(m, q, pair) for name, (q, pair) in MEASURED_INPUTS.items()})
-    return out
+    """The eight inputs A-H from the measurements (Poisson's ratios, not measured, at Table 2's middle).
+
+    Which measurement is which factor: :data:`analysis.contract.MEASURED_OF`.
+    """
+    return {**contract.middle_levels(), **contract.measured_coefficients(measured_csv)}
 
 
 def variant_inputs(variant: str, results: Path, measured_csv: Path = MEASURED_CSV) -> tuple[dict[str, float], dict[str, Any], str]:
