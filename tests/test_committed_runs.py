@@ -49,3 +49,23 @@ def test_the_driver_skips_a_committed_run_folder_as_complete(stage: str, tmp_pat
     assert snapshot(folder) == before and not (folder / driver.SUPERSEDED).exists()
     committed = pd.read_csv(src / "responses.csv")
     assert out.responses["angle_height_deg"].tolist() == pytest.approx(committed["angle_height_deg"].tolist())
+
+
+def test_the_committed_calibration_resumes_as_finished(tmp_path: Path, monkeypatch, capsys) -> None:
+    # results/fewer_runs_tiny/calibrate, made with the command of results/fewer_runs_tiny/README.md:
+    # the same options today find its settings.json equal and every run done, so nothing runs
+    # and the result is the committed one.
+    from analysis.cli import main
+
+    src = RESULTS / "fewer_runs_tiny" / "calibrate"
+    out = tmp_path / "calibrate"
+    shutil.copytree(src, out)
+    monkeypatch.setenv(driver.COMMAND_ENV, "false")  # anything that runs would fail
+    code = main(["calibrate", "--factors", "E,F,G", "--target", "19.45", "--out", str(out), "--profile", "tiny",
+                 "--region", "table2", "--json"])
+    assert code == 0, capsys.readouterr().err
+    got = json.loads((out / "calibration.json").read_text())
+    want = json.loads((src / "calibration.json").read_text())
+    assert got["chosen"]["params"] == pytest.approx(want["chosen"]["params"], rel=1e-9)
+    assert got["n_simulations"] == want["n_simulations"]
+    assert (out / "settings.json").read_text() == (src / "settings.json").read_text()

@@ -269,7 +269,7 @@ def make_settings(
     if seed < 0:
         raise InputError(f"--seed: {seed} is negative; give a non-negative integer")
     if backend not in BACKENDS:
-        raise InputError(f"--backend: {backend!r}; allowed are {', '.join(BACKENDS)}")
+        raise InputError(f"backend {backend!r}: allowed are {', '.join(BACKENDS)}")
     if backend == "analytic":
         analytic_response.get_response(fake)
         if profile is not None:
