@@ -1,8 +1,8 @@
 """Cost of the quinoa-PLA rolling fix on a full-size heap: every step against every 20 and none.
 
-Usage (Debian's python3, module form of yade: no network port)::
+Usage (Debian's python3, module form of yade: no network port; yade_scripts/ on its path)::
 
-    /usr/bin/python3 benchmarks/bench_rolling_fix.py CHECKPOINT PARAMS.json [--steps 200] [--repeats 5]
+    PYTHONPATH=yade_scripts /usr/bin/python3 benchmarks/bench_rolling_fix.py CHECKPOINT PARAMS.json [--steps 200] [--repeats 5]
 
 CHECKPOINT is the ``checkpoint.yade.gz`` of a full-size repose run (for example one
 saved by a run that was stopped before it finished), PARAMS.json its ``params.json``.
@@ -24,9 +24,8 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "yade_scripts"))
-import params as P  # noqa: E402
-import quinoa as Q  # noqa: E402
+import params as P  # yade_scripts/, given on PYTHONPATH
+import quinoa as Q
 
 VARIANTS = {"every_step": 1, "every_20": 20, "none": None}
 

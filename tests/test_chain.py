@@ -20,8 +20,8 @@ import pandas as pd
 import pytest
 from scipy import optimize
 
-from analysis import driver
-from analysis.__main__ import main
+from analysis.study import driver
+from analysis.cli import main
 from analysis.paths import PB_CSV, RUN_ALL
 from analysis.tables import read_factors
 from tests.fake_repose import planted_angle
@@ -274,7 +274,7 @@ def test_run_all_help_lists_the_options():
 
 
 def test_box_behnken_levels_stay_inside_the_allowed_ranges():
-    from analysis.stages.bbd import levels
+    from analysis.study.stages.bbd import levels
 
     # Best step 1 of a 3-step path: one step down would put G (mu_r_qq) at -0.02.
     steepest = {"factors": ["E", "G"], "parameters": ["mu_s_qq", "mu_r_qq"], "best_step": 1, "steps": 3,
@@ -284,3 +284,13 @@ def test_box_behnken_levels_stay_inside_the_allowed_ranges():
     assert low == pytest.approx([0.01, 0.025]) and high == pytest.approx([0.47, 0.075])  # E: one step fits
     assert "narrowed G to +-0.025" in d["reason"] and "E to" not in d["reason"] and d["automatic"]
     assert "beyond the end of the path" in d["reason"]
+
+
+def test_run_all_forwards_its_options_to_the_chain():
+    # run_all.sh declares no option of its own: its help is the chain's, word for word.
+    text = RUN_ALL.read_text()
+    assert 'exec "$ROOT/.venv/bin/python" -m analysis chain "$@"' in text and "case " not in text
+    ours = subprocess.run(["bash", str(RUN_ALL), "--help"], capture_output=True, text=True, timeout=120)
+    chain = subprocess.run([sys.executable, "-m", "analysis", "chain", "--help"], capture_output=True, text=True,
+                           timeout=120)
+    assert ours.returncode == chain.returncode == 0 and ours.stdout == chain.stdout

@@ -22,7 +22,7 @@ from pathlib import Path
 import pytest
 
 from analysis.paths import RESULTS
-from analysis.stages.report import build_report
+from analysis.report import build_report
 from tests.hand_stats import T975, t_quantile_975, t_two_sided_p
 from tests.mdtables import by, table_after
 

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis import designs
+from analysis.stats import designs
 from analysis.errors import InputError
 from analysis.paths import FACTORS_CSV
 from analysis.tables import read_factors

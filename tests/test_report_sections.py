@@ -1,4 +1,4 @@
-"""The report's side-study sections: speed, fewer runs, model error (``analysis/stages/report.py``).
+"""The report's side-study sections: speed, fewer runs, model error (``analysis/report/``).
 
 Every input file here is a hand-made stand-in written into ``tmp_path`` with the columns
 and keys of the scripts that write the real ones (``benchmarks/fidelity.py``,
@@ -15,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from analysis.stages import report
+from analysis import report
 from analysis.tables import read_factors
 
 FIDELITY_COLUMNS = ["study", "point", "group", "n", "angle_mean_deg", "angle_sd_deg", "profile_mean_deg",
@@ -59,7 +59,7 @@ def profiles(projected: bool) -> dict:
 
 
 def calibration() -> dict:
-    """A calibration.json with the keys of ``analysis.calibrate.report``."""
+    """A calibration.json with the keys of ``analysis.study.calibrate.report``."""
     return {
         "target": 28.14, "tolerance_pct": 1.0, "factors": ["E", "F", "G"],
         "region": {"E": [0.2, 0.4], "F": [0.31, 0.45], "G": [0.04, 0.1]}, "fixed": {},

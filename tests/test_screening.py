@@ -14,7 +14,7 @@ import pandas as pd
 import pyDOE3
 import pytest
 
-from analysis import screening
+from analysis.stats import screening
 from analysis.errors import InputError
 from analysis.tables import read_table
 from tests.hand_stats import t_upper_quantile

@@ -1,17 +1,15 @@
 """Contact checks against theory, with the very functors, materials and fixes of the study.
 
-Real YADE runs (Debian's yade 2023.02a) at the paper's moduli (E = 390 / 2350 MPa)
-and time step (0.20 T_R); each scene is one or two bodies and takes seconds.
+Real YADE runs (Debian's yade 2023.02a) at the paper's moduli (E = 390 / 2350 MPa) and
+time step (0.20 T_R), the rolling checks at `fast`'s too; each scene is one or two bodies
+and takes seconds.
 """
 from __future__ import annotations
 
-import json
 import math
-import subprocess
 
 import pytest
 
-from analysis.paths import YADE_PYTHON, YADE_SCRIPTS
 from tests.yaderun import check
 
 pytestmark = pytest.mark.yade

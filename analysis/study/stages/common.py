@@ -2,26 +2,28 @@
 
 Each stage writes ``<results>/<stage>/``: ``design.csv`` (generated), the run folders,
 ``responses.csv`` (the driver's), its analysis as JSON, ``decisions.json``, ``stage.json``
-(the options it ran with and its run counts) and ``figures/``. A stage reads only the
+(the options it ran with, its run counts and its ``provenance``: the project commit and
+whether the tree had uncommitted changes) and ``figures/``. A stage reads only the
 files of earlier stages, so the chain can stop and restart anywhere; running a stage
 again regenerates the same design, and the driver skips the runs already done.
 """
 from __future__ import annotations
 
-import argparse
 import json
-import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from analysis import driver
 from analysis.errors import InputError
+from analysis.fileio import write_if_changed
 from analysis.measured import load_measured, lookup
-from analysis.paths import RESULTS
+from analysis.provenance import provenance
+from analysis.study import Options
+from analysis.study import driver
 from analysis.tables import jsonable
+
 
 STAGES: tuple[str, ...] = ("pb", "steepest", "bbd", "verify")
 RESPONSE = "angle_height_deg"  # the paper's Eq. (1) angle [deg]
@@ -42,32 +44,14 @@ def stage_dir(results: Path, stage: str) -> Path:
     return Path(results) / stage
 
 
-def add_common(parser: argparse.ArgumentParser, runs: bool = True, target: bool = True) -> None:
-    """``--results``, and for stages that simulate the run options, ``--base-seed``, ``--target``."""
-    parser.add_argument("--results", type=Path, default=RESULTS, help="study folder (default %(default)s)")
-    if runs:
-        parser.add_argument("--base-seed", type=int, default=BASE_SEED,
-                            help="base of the per-run seeds (default %(default)s, as doe_tables/)")
-        driver.add_run_options(parser)
-    if target:
-        parser.add_argument("--target", type=float, default=None,
-                            help="measured repose angle to calibrate to [deg] "
-                                 "(default: doe_tables/measured.csv, 28.14)")
-
-
-def target_of(args: argparse.Namespace) -> float:
+def target_of(args: Options) -> float:
     """``--target`` or the measured angle."""
     return measured_angle() if args.target is None else float(args.target)
 
 
 def write_text(path: Path, text: str) -> None:
     """Write atomically, and only if the content changes (a rerun leaves files untouched)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if path.exists() and path.read_text(encoding="utf-8") == text:
-        return
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    write_if_changed(path, text)
 
 
 def write_json(path: Path, obj: Any) -> None:
@@ -102,7 +86,7 @@ def announce(stage: str, name: str, d: dict[str, Any]) -> None:
           f"    to override: {d['override']}")
 
 
-def run_stage_design(stage: str, table: pd.DataFrame, args: argparse.Namespace,
+def run_stage_design(stage: str, table: pd.DataFrame, args: Options,
                      require_all: bool = True) -> pd.DataFrame:
     """Write the stage's design, run it with the driver, return ``responses.csv``.
 
@@ -113,7 +97,7 @@ def run_stage_design(stage: str, table: pd.DataFrame, args: argparse.Namespace,
     table
         The design table.
     args
-        Parsed options of :func:`add_common`.
+        The stage's parsed options (:mod:`analysis.cli`): ``results``, ``base_seed`` and the run options.
     require_all
         Raise :class:`StageFailed` if any run failed (otherwise the caller decides).
 
@@ -133,6 +117,7 @@ def run_stage_design(stage: str, table: pd.DataFrame, args: argparse.Namespace,
         "stage": stage, "profile": options.profile, "overrides": options.overrides,
         "base_seed": args.base_seed, "runs": len(table), "failed": result.failed,
         "wall_time_s_total": float(np.nansum(pd.to_numeric(result.responses["wall_time_s"], errors="coerce"))),
+        "provenance": provenance(),  # the commit that ran the stage (runs record their own in result.json)
     })
     if require_all and result.failed:
         raise StageFailed(f"{stage}: {len(result.failed)} of {len(table)} runs failed "

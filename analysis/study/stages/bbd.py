@@ -5,7 +5,7 @@
 
 Reads ``steepest/steepest.json`` and ``steepest/design.csv``: the design's centre is the
 best step, its low and high levels the neighbouring steps (centre ∓ one step), as in the
-paper. After the runs, ``analysis/rsm.py`` fits the full quadratic (Type III ANOVA, lack
+paper. After the runs, ``analysis/stats/rsm.py`` fits the full quadratic (Type III ANOVA, lack
 of fit), reduces it by backward elimination at ``--reduce-alpha`` keeping hierarchy (the
 paper's Table 8) and solves the reduced model for the target angle: the point of the
 surface ŷ = target inside the design cube closest to the design centre (``--rule
@@ -18,18 +18,16 @@ reduced models, optimum), ``decisions.json`` (levels, reduced model, optimum),
 """
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 import pandas as pd
 
-from analysis import figures, rsm
-from analysis.designs import box_behnken
-from analysis.driver import params
+from analysis import contract, figures
 from analysis.errors import InputError
-from analysis.stages.common import (RESPONSE, add_common, announce, decision, read_csv, read_json,
-                                    run_stage_design, stage_dir, target_of, write_json)
-from analysis.tables import parse_assignments, read_factors
+from analysis.stats import rsm
+from analysis.stats.designs import box_behnken
+from analysis.study import Options
+from analysis.study.stages.common import RESPONSE, announce, decision, read_csv, read_json, run_stage_design, stage_dir, target_of, write_json
+from analysis.tables import parse_assignments
 
 
 def levels(steepest: dict, path: pd.DataFrame, automatic: bool) -> tuple[list[str], np.ndarray, np.ndarray, dict]:
@@ -60,7 +58,7 @@ def levels(steepest: dict, path: pd.DataFrame, automatic: bool) -> tuple[list[st
     for i, name in enumerate(steepest["parameters"]):
         # A neighbour beyond the parameter's allowed range (e.g. a friction below 0 next to an
         # end step): keep the design centred on the best step, half-way to the bound.
-        spec = params.FACTORS[name]
+        spec = contract.FACTORS[name]
         room = min(centre[i] - spec.lo, spec.hi - centre[i])
         if half[i] >= room:
             narrowed.append(f"{symbols[i]} to +-{room / 2:.4g} (one step, {half[i]:.4g}, would leave its allowed "
@@ -121,30 +119,17 @@ def choose_optimum(analysis: dict, reduced: rsm.ModelFit, override: dict[str, fl
     return d
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``stage bbd``."""
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = __doc__
-    add_common(parser)
-    parser.add_argument("--reduce-alpha", type=float, default=0.10, help="model-reduction level (default %(default)s)")
-    parser.add_argument("--centre", type=int, default=3, help="centre points (default %(default)s, as the paper)")
-    parser.add_argument("--rule", choices=("centre", "reference"), default="centre",
-                        help="which point of the target surface (default: closest to the design centre)")
-    parser.add_argument("--reference", help="with --rule reference: e.g. E=0.468,F=0.545,G=0.141")
-    parser.add_argument("--optimum", help="override: the calibrated point, e.g. E=0.26,F=0.38,G=0.08")
-
-
-def main(args: argparse.Namespace) -> int:
+def main(args: Options) -> int:
     """Run the Box-Behnken design, fit, reduce and solve for the target."""
     target = target_of(args)
-    reference = rsm.parse_reference(args)
+    reference = rsm.parse_reference(args.rule, args.reference)
     override = parse_assignments(args.optimum, "--optimum") if args.optimum else None
     steep_dir = stage_dir(args.results, "steepest")
     steepest = read_json(steep_dir / "steepest.json", "steepest")
     automatic = read_json(steep_dir / "decisions.json", "steepest")["best_step"]["automatic"]
     symbols, low, high, lev = levels(steepest, read_csv(steep_dir / "design.csv", "steepest"), automatic)
     announce("bbd", "levels", lev)
-    factors = read_factors()
+    factors = contract.factors()
     table = box_behnken(factors, symbols, low, high, args.centre, args.base_seed)
     responses = run_stage_design("bbd", table, args)
     analysis = rsm.analyse(responses, RESPONSE, symbols, args.reduce_alpha, target, reference, factors)

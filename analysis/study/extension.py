@@ -41,23 +41,23 @@ reused, so a killed derivation resumes, and a changed input runs again.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
-import os
-import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from analysis.driver import atomic_write
+from analysis import contract
 from analysis.errors import InputError
+from analysis.fileio import atomic_write
 from analysis.measured import load_measured, lookup
 from analysis.paths import YADE_PYTHON, YADE_SCRIPTS
+from analysis.study import Options
+from analysis.study import driver
+
 
 BENCH_SCRIPT = YADE_SCRIPTS / "bench_tests.py"
 # The extension's bounds for inverted inputs (inside params.py's (0, 1] and [0, inf)).
@@ -172,18 +172,25 @@ def write_inputs(folder: Path, inputs: dict[str, float], profile: str) -> Path:
 
 
 def _matches(path: Path, job: Job, spheres: int, profile: str, inputs: dict[str, float]) -> bool:
-    """A finished bench file made with this job's test, repeats, grain, profile and every input."""
+    """A finished bench file made with this job's test, pair and repeats and the parameters it asks for.
+
+    The parameters are compared by the one "same run?" check (:func:`analysis.contract.same_run`)
+    with what ``bench_tests.py`` resolves from the job's command line: the inputs, the
+    profile, the grain's member spheres and the varied input.
+    """
     try:
         d = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, json.JSONDecodeError):
         return False
-    p = d.get("params", {})
-    wanted = dict(inputs)
+    raw: dict[str, Any] = dict(inputs, profile=profile, grain_spheres=spheres)
     if job.input_name:
-        wanted[job.input_name] = job.value
+        raw[job.input_name] = job.value
+    try:
+        resolved = contract.resolve(raw)
+    except contract.ParamError:
+        return False  # the bench run itself will say why
     return (d.get("test") == job.test and d.get("pair") == job.pair and d.get("repeats") == job.repeats
-            and p.get("grain_spheres") == spheres and p.get("profile") == profile
-            and all(abs(float(p.get(k, math.nan)) - float(v)) < 1e-12 for k, v in wanted.items()))
+            and contract.same_run(d.get("params"), resolved))
 
 
 def run_job(job: Job, inputs_file: Path, spheres: int, profile: str, inputs: dict[str, float]) -> Path:
@@ -217,7 +224,7 @@ def run_job(job: Job, inputs_file: Path, spheres: int, profile: str, inputs: dic
            "--params", str(inputs_file), "--profile", profile, "--set", f"grain_spheres={spheres}"]
     if job.input_name:
         cmd += ["--set", f"{job.input_name}={job.value}"]
-    cp = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
+    cp = driver.run_script(cmd, threads=1)
     lines = [s for s in cp.stdout.splitlines() if s.startswith("{")]
     if cp.returncode != 0 or not lines:
         raise RuntimeError(f"bench run {job.name} failed (exit {cp.returncode}): {cp.stderr[-1500:]}")
@@ -297,8 +304,7 @@ def derive(results: Path, measured_csv: Path, spheres: int, profile: str, worker
     """
     inputs_file = write_inputs(results / "model_error" / "derive" / f"n{spheres}", base_factors, profile)
     todo = jobs()
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        files = list(pool.map(lambda j: run_job(j, inputs_file, spheres, profile, base_factors), todo))
+    files = driver.map_runs(lambda j: run_job(j, inputs_file, spheres, profile, base_factors), todo, workers)
     out = {j.name: json.loads(f.read_text(encoding="utf-8")) for j, f in zip(todo, files)}
     measured = load_measured(measured_csv)
     factors = dict(base_factors)
@@ -347,8 +353,7 @@ def bench_check(results: Path, measured_csv: Path, profile: str, workers: int,
         for test, pair in BENCH:
             todo.append((Job(f"{test}_{pair}", test, pair, None, math.nan, CHECK_REPEATS[test]),
                          inputs_file, inputs, spheres, name))
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        files = list(pool.map(lambda t: run_job(t[0], t[1], t[3], profile, t[2]), todo))
+    files = driver.map_runs(lambda t: run_job(t[0], t[1], t[3], profile, t[2]), todo, workers)
     rows = []
     for test, pair in BENCH:
         quantity, mpair = BENCH[(test, pair)]
@@ -407,7 +412,7 @@ def _check_workers(workers: int) -> None:
         raise InputError(f"--workers: {workers}; need at least 1")
 
 
-def check_main(args: argparse.Namespace, base_factors: dict[str, float]) -> int:
+def check_main(args: Options, base_factors: dict[str, float]) -> int:
     """``model-error bench``: the bench tests of the measured and the extended model, ``bench.md``.
 
     Parameters
@@ -442,7 +447,7 @@ def check_main(args: argparse.Namespace, base_factors: dict[str, float]) -> int:
     return 0
 
 
-def main(args: argparse.Namespace, base_factors: dict[str, float]) -> int:
+def main(args: Options, base_factors: dict[str, float]) -> int:
     """``model-error derive``: write ``model_error/extension.json``.
 
     Parameters

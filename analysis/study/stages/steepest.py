@@ -20,17 +20,15 @@ Writes ``<results>/steepest/``: ``design.csv``, runs, ``responses.csv``,
 """
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 import pandas as pd
 
-from analysis import figures
-from analysis.designs import steepest_ascent
+from analysis import contract, figures
 from analysis.errors import InputError
-from analysis.stages.common import (RESPONSE, StageFailed, add_common, announce, decision, ok_rows, read_json,
-                                    run_stage_design, stage_dir, target_of, write_json)
-from analysis.tables import parse_assignments, read_factors
+from analysis.stats.designs import steepest_ascent
+from analysis.study import Options
+from analysis.study.stages.common import RESPONSE, StageFailed, announce, decision, ok_rows, read_json, run_stage_design, stage_dir, target_of, write_json
+from analysis.tables import parse_assignments
 
 
 def path_ends(factors: pd.DataFrame, symbols: list[str], effects: dict, start_over: dict[str, float],
@@ -90,24 +88,13 @@ def choose_step(steps: np.ndarray, rel: np.ndarray, failed: list[int], override:
     return decision(best, f"lowest relative error to the target: {table}{skipped}", "--best-step K", automatic=True)
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``stage steepest``."""
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = __doc__
-    add_common(parser)
-    parser.add_argument("--steps", type=int, default=6, help="points on the path (default %(default)s, as the paper)")
-    parser.add_argument("--start", help="override: actual values at step 1, e.g. E=0.2,F=0.31,G=0.04")
-    parser.add_argument("--end", help="override: actual values at the last step, e.g. E=0.7,F=0.66,G=0.19")
-    parser.add_argument("--best-step", type=int, help="override: the step that centres the Box-Behnken design")
-
-
-def main(args: argparse.Namespace) -> int:
+def main(args: Options) -> int:
     """Run the path and choose its best step."""
     target = target_of(args)
     pb = stage_dir(args.results, "pb")
     symbols = read_json(pb / "decisions.json", "pb")["significant"]["value"]
     effects = read_json(pb / "screening.json", "pb")["effects"]
-    factors = read_factors()
+    factors = contract.factors()
     if args.steps < 2:
         raise InputError("--steps: a path needs at least 2 steps")
     start, end, path = path_ends(factors, symbols, effects,

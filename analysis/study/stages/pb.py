@@ -4,7 +4,7 @@
 
 Runs the PB design (default: the 8 factors of ``factors.csv`` and the dummies J, K, L in
 12 runs, plus 1 centre point — the committed ``doe_tables/pb.csv``), screens the angle
-(``analysis/screening.py``: effects, dummy-column error, curvature) and decides which
+(``analysis/stats/screening.py``: effects, dummy-column error, curvature) and decides which
 factors go on: those significant at ``--screen-alpha`` in the t-test with the dummy/pure error;
 if fewer than 3 are, the next ones by |effect| until 3 (a Box–Behnken design needs 3),
 saying so. ``--significant`` replaces that decision.
@@ -15,14 +15,14 @@ Writes ``<results>/pb/``: ``design.csv``, runs, ``responses.csv``, ``screening.j
 """
 from __future__ import annotations
 
-import argparse
-
-from analysis import figures, screening
-from analysis.designs import DUMMIES_DEFAULT, PB_MATRICES, plackett_burman
+from analysis import contract, figures
 from analysis.errors import InputError
-from analysis.stages.common import (RESPONSE, add_common, announce, decision, run_stage_design, stage_dir,
-                                    write_json, write_text)
-from analysis.tables import parse_list, read_factors
+from analysis.stats import screening
+from analysis.stats.designs import plackett_burman
+from analysis.study import Options
+from analysis.study.stages.common import RESPONSE, announce, decision, run_stage_design, stage_dir, write_json, write_text
+from analysis.tables import parse_list
+
 
 MIN_FACTORS = 3  # a Box-Behnken design needs at least 3 factors
 
@@ -33,7 +33,7 @@ def choose_significant(result: dict, override: list[str] | None, factors: list[s
     Parameters
     ----------
     result
-        :func:`analysis.screening.screen` result.
+        :func:`analysis.stats.screening.screen` result.
     override
         ``--significant`` (``None``: decide automatically).
     factors
@@ -42,7 +42,7 @@ def choose_significant(result: dict, override: list[str] | None, factors: list[s
     Returns
     -------
     dict
-        A decision record (:func:`analysis.stages.common.decision`); ``value`` sorted
+        A decision record (:func:`analysis.study.stages.common.decision`); ``value`` sorted
         by symbol.
     """
     eff = result["effects"]
@@ -71,23 +71,9 @@ def choose_significant(result: dict, override: list[str] | None, factors: list[s
     return decision(sorted(chosen), reason, flag, automatic=True)
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``stage pb``."""
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = __doc__
-    add_common(parser, target=False)
-    parser.add_argument("--factors", help="screened factors (default: all of factors.csv)")
-    parser.add_argument("--dummies", default=",".join(DUMMIES_DEFAULT), help="dummy columns (default %(default)s)")
-    parser.add_argument("--centre", type=int, default=1, help="centre points (default %(default)s)")
-    parser.add_argument("--matrix", choices=PB_MATRICES, default="paper",
-                        help="paper: Table 3's rows and signs; generated: pyDOE3's (default %(default)s)")
-    parser.add_argument("--screen-alpha", type=float, default=0.05, help="significance level (default %(default)s)")
-    parser.add_argument("--significant", help="override: the factors that go on, e.g. E,F,G")
-
-
-def main(args: argparse.Namespace) -> int:
+def main(args: Options) -> int:
     """Run and screen the PB design; decide the significant factors."""
-    factors = read_factors()
+    factors = contract.factors()
     symbols = parse_list(args.factors, "--factors") if args.factors else list(factors.index)
     dummies = parse_list(args.dummies, "--dummies")
     override = parse_list(args.significant, "--significant") if args.significant else None

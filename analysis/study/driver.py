@@ -57,7 +57,6 @@ Exit status: 0 every row ok; 1 some row failed (the summary names them); 2 bad i
 """
 from __future__ import annotations
 
-import argparse
 import fcntl
 import json
 import math
@@ -77,13 +76,15 @@ from typing import IO, Any, Callable, Iterable, Iterator
 
 import pandas as pd
 
-from analysis.designs import DUMMIES_DEFAULT
+from analysis import contract
+from analysis.contract import RESULT_COLUMNS
 from analysis.errors import InputError
-from analysis.paths import FACTORS_CSV, REPOSE_SCRIPT, YADE_PYTHON, YADE_SCRIPTS
-from analysis.tables import SYMBOL_RE, numeric_column, read_factors, read_table, require_columns
+from analysis.fileio import atomic_write
+from analysis.paths import FACTORS_CSV, REPOSE_SCRIPT, YADE_PYTHON
+from analysis.stats.designs import DUMMIES_DEFAULT
+from analysis.study import Options
+from analysis.tables import SYMBOL_RE, numeric_column, read_table, require_columns
 
-sys.path.insert(0, str(YADE_SCRIPTS))
-import params  # noqa: E402  (pure Python: the same validation as the per-run command)
 
 COMMAND_ENV = "QUINOA_REPOSE_COMMAND"
 SUPERSEDED = "_superseded"
@@ -92,10 +93,6 @@ INPUT_JSON = "input.json"
 DRIVER_LOG = "driver.log"
 CHECKPOINT = "checkpoint.yade.gz"
 STRUCTURAL = ("run_id", "replicate", "seed", "step")
-RESULT_COLUMNS = ("stop_reason", "angle_height_deg", "angle_profile_deg", "angle_top5_deg", "heap_height_mm",
-                  "heap_height_top5_mm",
-                  "grains_generated", "grains_on_chassis", "grains_removed", "simulated_time_s", "steps",
-                  "time_step_s", "wall_time_s", "peak_memory_mb", "profile", "yade_version")
 # A run_id names a folder: no separators, not hidden, not the superseded folder.
 RUN_ID_CHARS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.-")
 EXIT_MEANING = {1: "crash (Python exception, see the log's traceback)", 2: "bad input rejected by the per-run command",
@@ -125,7 +122,7 @@ class RunOptions:
         YADE threads of each run (``OMP_NUM_THREADS``), 1 to ``os.cpu_count()``.
     """
 
-    profile: str = params.DEFAULT_PROFILE
+    profile: str = contract.DEFAULT_PROFILE
     workers: int | None = None
     timeout_s: float | None = None
     scheduler: str | None = None
@@ -199,12 +196,12 @@ def parse_overrides(items: Iterable[str]) -> dict[str, float]:
         key = key.strip()
         if not sep or not key:
             raise InputError(f"--set: {item!r} is not KEY=VALUE (e.g. max_time_s=20)")
-        if key in params.FACTORS or key == "seed":
+        if key in contract.FACTORS or key == "seed":
             raise InputError(f"--set {key}: set by the design table, not for every row")
         if key == "profile":
             raise InputError("--set profile: use --profile")
-        if key not in params.SETTINGS:
-            allowed = ", ".join(k for k in params.SETTINGS if k != "seed")
+        if key not in contract.SETTINGS:
+            allowed = ", ".join(k for k in contract.SETTINGS if k != "seed")
             raise InputError(f"--set {key}: unknown setting; allowed: {allowed}")
         try:
             value = json.loads(text)
@@ -226,7 +223,7 @@ def load_design(
     Parameters
     ----------
     path
-        Design table (``analysis/designs.py`` layout).
+        Design table (``analysis/stats/designs.py`` layout).
     options
         Profile and overrides applied to every row.
     factors_csv
@@ -244,7 +241,7 @@ def load_design(
         value rejected by ``params.resolve`` (named by row and run_id).
     """
     table = read_table(path)
-    factors = read_factors(factors_csv)
+    factors = contract.factors(factors_csv)
     symbols, names = list(factors.index), list(factors["name"])
     require_columns(table, ["run_id", "replicate", "seed", *symbols, *names])
     allowed = set(STRUCTURAL) | set(symbols) | set(names) | set(DUMMIES_DEFAULT)
@@ -279,8 +276,8 @@ def load_design(
         raw: dict[str, Any] = {n: float(table[n].iloc[i]) for n in names}
         raw.update(profile=options.profile, seed=seeds[i], **options.overrides)
         try:
-            resolved.append(params.resolve(raw))
-        except params.ParamError as exc:
+            resolved.append(contract.resolve(raw))
+        except contract.ParamError as exc:
             raise InputError(f"{path}: row {i + 1} (run_id {run_ids.iloc[i]}): {exc}") from None
         raws.append(raw)
     return table, raws, resolved
@@ -312,10 +309,10 @@ def folder_state(folder: Path, resolved: dict[str, Any]) -> str:
     result = _read_json(folder / "result.json")
     echo = _read_json(folder / "params.json")
     if result is not None:
-        if not params.same_run(result.get("params"), resolved):
+        if not contract.same_run(result.get("params"), resolved):
             return "stale"
         return "done" if result.get("status") == "ok" else "run"
-    if echo is not None and not params.same_run(echo.get("params"), resolved):
+    if echo is not None and not contract.same_run(echo.get("params"), resolved):
         return "stale"
     if (folder / CHECKPOINT).exists() and echo is None:
         return "stale"  # a checkpoint without its echo: cannot tell whose it is
@@ -336,26 +333,22 @@ def supersede(folder: Path) -> Path:
     return target
 
 
-def atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file beside it (safe across threads)."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{threading.get_ident()}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-
-
 # Process groups of the runs in flight here, killed if the driver is interrupted.
 _RUNNING: dict[int, subprocess.Popen] = {}
 _RUNNING_LOCK = threading.Lock()
 
 
-def _launch(cmd: list[str], log: IO[str], env: dict[str, str], lock_fd: int) -> subprocess.Popen:
+def _launch(cmd: list[str], log: IO[str] | int, env: dict[str, str], lock_fd: int | None,
+            stdout: IO[str] | int | None = None) -> subprocess.Popen:
     # Own session: a timeout kills the whole group. setpriv's parent-death signal kills the
     # run if the driver itself dies (SIGKILL included), so no orphan writes into a folder
     # that the next driver resumes; the inherited folder lock covers what remains (a Dask
     # task abandoned by its client).
     prefix = ["setpriv", "--pdeathsig", "KILL", "--"] if shutil.which("setpriv") else []
-    proc = subprocess.Popen(prefix + cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                            env=env, start_new_session=True, pass_fds=(lock_fd,))
+    proc = subprocess.Popen(prefix + cmd, stdout=log if stdout is None else stdout,
+                            stderr=subprocess.STDOUT if stdout is None else log, stdin=subprocess.DEVNULL,
+                            env=env, start_new_session=True, pass_fds=() if lock_fd is None else (lock_fd,),
+                            text=True)
     with _RUNNING_LOCK:
         _RUNNING[proc.pid] = proc
     return proc
@@ -380,7 +373,7 @@ def kill_running() -> None:
 def _classify(code: int, folder: Path, resolved: dict[str, Any]) -> tuple[str, str, dict[str, Any] | None]:
     """(status, failure reason, result) of a run that exited with ``code``."""
     result = _read_json(folder / "result.json")
-    if result is not None and not params.same_run(result.get("params"), resolved):
+    if result is not None and not contract.same_run(result.get("params"), resolved):
         result = None
     if code == 0:
         if result is None:
@@ -502,6 +495,60 @@ def _execute(spec: RunSpec, lock_fd: int) -> dict[str, Any]:
         log.write(f"[driver {time.strftime('%Y-%m-%d %H:%M:%S')}] end: {status}"
                   f"{' (' + failure + ')' if failure else ''}, {wall:.1f} s\n")
     return {"status": status, "failure": failure, "result": result, "wall_s": wall}
+
+
+# -- a YADE script that is not a design row ---------------------------------------------
+
+def run_script(cmd: list[str], *, timeout_s: float | None = None, threads: int = 1) -> subprocess.CompletedProcess:
+    """Run one YADE script that is not a design row (e.g. a virtual bench test) under the driver's protections.
+
+    Like a row's run, the process gets its own session (a timeout kills the whole group),
+    dies with the driver (``setpriv --pdeathsig``), is killed by :func:`kill_running` when
+    the driver is interrupted, and runs with ``OMP_NUM_THREADS=threads``.
+
+    Parameters
+    ----------
+    cmd
+        The command, e.g. ``[YADE_PYTHON, yade_scripts/bench_tests.py, "drop", ...]``.
+    timeout_s
+        Wall-time limit [s]; ``None``: none.
+    threads
+        YADE threads of the process.
+
+    Returns
+    -------
+    subprocess.CompletedProcess
+        ``returncode`` (negative: killed by that signal; ``-9`` after a timeout), ``stdout``
+        and ``stderr`` as text.
+    """
+    env = {**os.environ, "OMP_NUM_THREADS": str(threads)}
+    proc = _launch(list(cmd), subprocess.PIPE, env, None, stdout=subprocess.PIPE)
+    try:
+        out, err = proc.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        out, err = proc.communicate()
+        err += f"\n[driver] wall-time limit exceeded: killed after {timeout_s:g} s\n"
+    finally:
+        _forget(proc)
+    return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
+
+
+def map_runs(function: Callable[[Any], Any], items: Iterable[Any], workers: int) -> list[Any]:
+    """``[function(item) for item in items]``, ``workers`` at a time, in the items' order.
+
+    The thread pool of every simulation that is not a design row: an exception or Ctrl-C
+    starts nothing new and kills the processes in flight (:func:`kill_running`), as for rows.
+    """
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        futures = [pool.submit(function, item) for item in items]
+        try:
+            return [f.result() for f in futures]
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            kill_running()
+            raise
 
 
 # -- the whole design ---------------------------------------------------------------------
@@ -741,45 +788,7 @@ def summary(result: DesignResult, label: str) -> str:
     return text
 
 
-def add_run_options(parser: argparse.ArgumentParser) -> None:
-    """``--profile``, ``--workers``, ``--threads``, ``--timeout``, ``--scheduler``, ``--set`` (shared with the stages)."""
-    parser.add_argument("--profile", default=params.DEFAULT_PROFILE, choices=sorted(params.PROFILES),
-                        help="profile of yade_scripts/params.py (default %(default)s)")
-    parser.add_argument("--workers", type=int, help="runs at a time here (default: one per core)")
-    parser.add_argument("--threads", type=int, default=1,
-                        help="YADE threads per run (OMP_NUM_THREADS; default 1, right for sweeps; more "
-                        "for a lone long run)")
-    parser.add_argument("--timeout", type=float, help="wall-time limit of one run in seconds (default: none)")
-    parser.add_argument("--scheduler", help="Dask distributed scheduler address, e.g. tcp://10.0.0.5:8786 "
-                        "(the cluster's workers replace --workers)")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                        help="a setting of params.py for every row, e.g. --set max_time_s=20 (repeatable)")
-
-
-def run_options(args: argparse.Namespace) -> RunOptions:
-    """:class:`RunOptions` from the parsed options of :func:`add_run_options`."""
+def run_options(args: Options) -> RunOptions:
+    """:class:`RunOptions` from the parsed options of the run options of ``python -m analysis run`` (:mod:`analysis.cli`)."""
     return RunOptions(args.profile, args.workers, args.timeout, args.scheduler, parse_overrides(args.set),
                       args.threads)
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``python -m analysis run``."""
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = __doc__
-    parser.add_argument("design", type=Path, help="design table (CSV, analysis/designs.py layout)")
-    parser.add_argument("--out", type=Path, required=True, help="folder of the run folders and responses.csv")
-    add_run_options(parser)
-
-
-def main(args: argparse.Namespace) -> int:
-    """Run the design and print the summary; 1 if any row failed."""
-    options = run_options(args)
-    try:
-        result = run_design(args.design, args.out, options)
-    except KeyboardInterrupt:
-        print("interrupted: the runs in flight were killed; run the same command again to resume",
-              file=sys.stderr)
-        return 130
-    print(summary(result, str(args.out)))
-    print(f"responses: {args.out / RESPONSES}")
-    return 1 if result.failed else 0

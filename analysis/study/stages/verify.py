@@ -6,7 +6,7 @@ Reads ``bbd/decisions.json`` (the calibrated point, the reduced model's predicti
 prediction interval there), runs ``--repeats`` simulations at that point with distinct
 seeds (the other factors at their middle level) and compares them with the target:
 relative errors, their mean (the paper's "average error"), one-sample t-test
-(``analysis/verification.py``).
+(``analysis/stats/verification.py``).
 
 Writes ``<results>/verify/``: ``design.csv``, runs, ``responses.csv``, ``verify.json``,
 ``stage.json``, ``figures/heap_<run_id>.png`` (each heap beside the target cone) and
@@ -14,20 +14,20 @@ Writes ``<results>/verify/``: ``design.csv``, runs, ``responses.csv``, ``verify.
 """
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import matplotlib
 
-matplotlib.use("Agg")  # files only
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
-from analysis import figures, verification  # noqa: E402
-from analysis.designs import verification as verification_design  # noqa: E402
-from analysis.stages.common import (RESPONSE, add_common, read_json, run_stage_design, stage_dir,  # noqa: E402
-                                    target_of, write_json)
-from analysis.tables import read_factors  # noqa: E402
+matplotlib.use("Agg")  # files only
+import matplotlib.pyplot as plt
+import numpy as np
+
+from analysis.study import Options
+from analysis import contract, figures
+from analysis.stats import verification
+from analysis.stats.designs import verification as verification_design
+from analysis.study.stages.common import RESPONSE, read_json, run_stage_design, stage_dir, target_of, write_json
 
 
 def predicted_vs_simulated(angles: np.ndarray, run_ids: list[str], predicted: float, interval: list[float],
@@ -66,20 +66,11 @@ def predicted_vs_simulated(angles: np.ndarray, run_ids: list[str], predicted: fl
     return figures.save_figure(fig, out)
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``stage verify``."""
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = __doc__
-    add_common(parser)
-    parser.add_argument("--repeats", type=int, default=3, help="runs at the point (default %(default)s, as the paper)")
-    parser.add_argument("--alpha", type=float, default=0.05, help="t-test level (default %(default)s)")
-
-
-def main(args: argparse.Namespace) -> int:
+def main(args: Options) -> int:
     """Run the repeats and compare them with the target."""
     target = target_of(args)
     optimum = read_json(stage_dir(args.results, "bbd") / "decisions.json", "bbd")["optimum"]
-    table = verification_design(read_factors(), optimum["value"], args.repeats, args.base_seed)
+    table = verification_design(contract.factors(), optimum["value"], args.repeats, args.base_seed)
     responses = run_stage_design("verify", table, args)
     result = verification.verify(responses, RESPONSE, target, args.alpha)
     result.update(point=optimum["value"], predicted=optimum["predicted"],
