@@ -37,7 +37,7 @@ from analysis.tables import read_factors
 
 __all__ = [
     "ContractError", "yade_module", "yade_env", "params", "FACTORS", "FACTOR_NAMES", "SETTINGS", "SPECS", "PROFILES",
-    "DEFAULT_PROFILE", "REDUCED_HEAP", "ParamError", "resolve", "same_run", "RESULT_COLUMNS", "RESPONSE",
+    "DEFAULT_PROFILE", "REDUCED_HEAP", "ParamError", "resolve", "same_run", "RESULT_COLUMNS", "RESPONSE", "readings",
     "factors", "check_factors", "middle_levels", "measured_angle", "measured_coefficients", "MEASURED_OF",
     "PAPER", "PAPER_OPTIMUM",
 ]
@@ -137,6 +137,11 @@ RESULT_COLUMNS: tuple[str, ...] = (
     "grains_on_chassis", "grains_removed", "simulated_time_s", "steps", "time_step_s", "wall_time_s",
     "peak_memory_mb", "profile", "yade_version")
 RESPONSE: str = "angle_height_deg"  # the paper's Eq. (1) angle [deg], the study's response
+
+
+def readings() -> dict[str, str]:
+    """The three angle readings of a heap and their definitions (``heapmeasure.READINGS``)."""
+    return dict(yade_module("heapmeasure").READINGS)
 
 
 def check_factors(table: pd.DataFrame, source: Path | str = FACTORS_CSV) -> None:

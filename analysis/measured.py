@@ -66,6 +66,7 @@ Conditions (optional, numbers unless stated; empty where not applicable)
 """
 from __future__ import annotations
 
+import io
 import re
 from pathlib import Path
 
@@ -74,6 +75,7 @@ import pandas as pd
 
 from analysis.errors import InputError
 from analysis.paths import MEASURED_CSV
+from analysis.tables import read_utf8
 
 REQUIRED_COLUMNS: tuple[str, ...] = (
     "measurement_id", "quantity", "test", "pair", "value", "unit", "spread", "n_repeats", "source",
@@ -172,8 +174,10 @@ def load_measured(path: Path | str = MEASURED_CSV) -> pd.DataFrame:
         ``measurement_id``, non-numeric number, wrong unit of a known quantity.
     """
     path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such file")
     try:
-        raw = pd.read_csv(path, dtype=str, keep_default_na=False)
+        raw = pd.read_csv(io.StringIO(read_utf8(path)), dtype=str, keep_default_na=False)
     except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
         raise InputError(f"{path}: cannot read as CSV ({exc})") from exc
     raw.columns = [c.strip() for c in raw.columns]

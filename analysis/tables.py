@@ -27,6 +27,17 @@ CODED_LEVELS: tuple[float, ...] = (-1.0, 0.0, 1.0)
 SYMBOL_RE = re.compile(r"^[A-Z][0-9]*$")
 
 
+def read_utf8(path: Path) -> str:
+    """The text of ``path``; ``InputError`` naming the file and the first bad byte if it is not UTF-8."""
+    try:
+        return path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            f"{path}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at offset {exc.start}); "
+            "save the table as a UTF-8 CSV file"
+        ) from None
+
+
 def read_table(path: str | Path) -> pd.DataFrame:
     """Read a CSV table, rejecting a missing file, text that is not UTF-8, an empty table and
     repeated column names.
@@ -44,13 +55,7 @@ def read_table(path: str | Path) -> pd.DataFrame:
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such file")
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError(
-            f"{path}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at offset {exc.start}); "
-            "save the table as a UTF-8 CSV file"
-        ) from None
+    text = read_utf8(path)
     header = next(csv.reader(io.StringIO(text, newline="")), None)
     if not header:
         raise InputError(f"{path}: empty file, expected a header line")

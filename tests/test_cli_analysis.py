@@ -265,7 +265,7 @@ NOT_UTF8 = [
     ["design", "pb", "--base-seed", "1", "--out", "OUT/pb.csv", "--factors-csv", "@"],
     ["design", "bbd", "--factors", "E,F,G", "--base-seed", "1", "--out", "OUT/bbd.csv", "--factors-csv", "@"],
     ["run", "@", "--out", "OUT", "--profile", "tiny"],
-    ["calibrate", "--target", "28.14", "--out", "OUT/cal", "--backend", "fake", "--factors-csv", "@"],
+    ["calibrate", "--target", "28.14", "--out", "OUT/cal", "--factors-csv", "@"],
     ["model-error", "summary", "--results", "RESULTS"],
 ]
 
@@ -291,12 +291,8 @@ def test_every_command_refuses_a_table_that_is_not_utf8(tmp_path, capsys, words)
     assert not out.exists() or not any(p.is_file() for p in out.rglob("*"))  # nothing written
 
 
-# Not fixed: these two commands read their CSVs with their own readers (pandas directly in
-# analysis/discrepancy.py `_read_raw` and analysis/measured.py `load_measured`), not through
-# analysis.tables.read_table, and those modules are being moved on another branch. The fix is to
-# add UnicodeDecodeError to the `except` of each reader (or to read through read_table).
-@pytest.mark.xfail(strict=True, raises=UnicodeDecodeError,
-                   reason="discrepancy and measured.py read CSVs with pandas directly (issue 19; see comment)")
+# These two read their CSVs with their own readers (stats/joining.py `_read_raw`, measured.py
+# `load_measured`), which decode through analysis.tables.read_utf8 like read_table.
 @pytest.mark.parametrize("words", [
     ["discrepancy", "--measured", "@", "--simulated", "@"],
     ["model-error", "summary", "--results", "RESULTS", "--measured", "@"],

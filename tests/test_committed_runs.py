@@ -2,7 +2,8 @@
 
 A refactor must never make a finished run look like another one (it would be superseded
 and run again, for hours). The folders are copied from results/ as committed; a result
-that carries the new ``provenance`` key (the commit that made it) is still the same run.
+that carries another commit in its ``provenance`` is still the same run.  Runs of the
+rolling model before issue 18 are another model: they must not pass for today's.
 """
 from __future__ import annotations
 
@@ -24,31 +25,70 @@ def snapshot(folder: Path) -> dict[str, bytes]:
             if p.is_file() and p.parent != folder}
 
 
-@pytest.mark.parametrize("stage", ["model_error/measured", "fidelity/timestep/dt0.20"])
-def test_the_driver_skips_a_committed_run_folder_as_complete(stage: str, tmp_path: Path, monkeypatch) -> None:
-    src = RESULTS / stage
-    folder = tmp_path / stage
-    shutil.copytree(src, folder, ignore=shutil.ignore_patterns("responses.csv"))
-    # The options the runs were made with: each row's input.json is the design row plus them.
+def copy_finished(src: Path, folder: Path) -> list[str]:
+    """Copy the finished run folders of ``src`` and its design rows of them; their run_ids."""
+    design = pd.read_csv(src / "design.csv")
+    done = [r for r in design["run_id"] if (src / r / "result.json").is_file()]
+    for r in done:
+        shutil.copytree(src / r, folder / r)
+    design[design["run_id"].isin(done)].to_csv(folder / "design.csv", index=False)
+    return done
+
+
+def run_committed(folder: Path, monkeypatch) -> driver.DesignResult:
+    """The driver on ``folder`` with the options its runs were made with; nothing may run."""
+    # Each row's input.json is the design row plus the options.
     first = json.loads(next(folder.glob("*/input.json")).read_text())
     overrides = {k: v for k, v in first.items() if k not in contract.FACTORS and k not in ("profile", "seed")}
     options = driver.RunOptions(profile=first["profile"], overrides=overrides, workers=1)
-    # A run that carries the commit that made it is the same run (the check ignores provenance).
-    one = next(folder.glob("*/result.json"))
+    monkeypatch.setenv(driver.COMMAND_ENV, "false")  # anything that runs would fail
+    return driver.run_design(folder / "design.csv", folder, options, stream=open("/dev/null", "w"))
+
+
+def test_the_driver_skips_a_committed_run_folder_as_complete(tmp_path: Path, monkeypatch) -> None:
+    # Runs made under today's model (issue 18's rolling model, the fast-against-paper comparison).
+    src = RESULTS / "profile_check" / "profile" / "fast"
+    folder = tmp_path / "fast"
+    folder.mkdir()
+    done = copy_finished(src, folder)
+    assert len(done) >= 2
+    # A run that carries another commit is the same run (the check ignores provenance).
+    one = folder / done[0] / "result.json"
     result = json.loads(one.read_text())
+    assert "provenance" in result
     result["provenance"] = {"commit": "0" * 40, "dirty": True}
     one.write_text(json.dumps(result, indent=1))
     before = snapshot(folder)
-    monkeypatch.setenv(driver.COMMAND_ENV, "false")  # anything that runs would fail
 
-    out = driver.run_design(folder / "design.csv", folder, options, stream=open("/dev/null", "w"))
+    out = run_committed(folder, monkeypatch)
 
-    rows = len(pd.read_csv(src / "design.csv"))
-    assert (out.ran, out.skipped, out.failed) == (0, rows, {})
+    assert (out.ran, out.skipped, out.failed) == (0, len(done), {})
     assert (out.responses["status"] == "ok").all()
     assert snapshot(folder) == before and not (folder / driver.SUPERSEDED).exists()
-    committed = pd.read_csv(src / "responses.csv")
-    assert out.responses["angle_height_deg"].tolist() == pytest.approx(committed["angle_height_deg"].tolist())
+    for r in done:
+        angle = json.loads((src / r / "result.json").read_text())["angle_height_deg"]
+        assert out.responses.set_index("run_id").at[r, "angle_height_deg"] == pytest.approx(angle)
+
+
+@pytest.mark.parametrize("stage", ["model_error/measured", "fidelity/timestep/dt0.20"])
+def test_runs_of_the_rolling_model_before_issue_18_are_not_taken_for_todays(stage: str, tmp_path: Path,
+                                                                             monkeypatch) -> None:
+    # Their params echo the old rolling settings (rolling_stiffness_factor, rolling_young_*): today
+    # the same design row is another model, so it is not skipped as finished (here nothing can run,
+    # so every row fails and the old folders are kept aside, never overwritten).
+    src = RESULTS / stage
+    folder = tmp_path / stage
+    shutil.copytree(src, folder, ignore=shutil.ignore_patterns("responses.csv"))
+    echo = json.loads(next(folder.glob("*/result.json")).read_text())["params"]
+    assert "rolling_stiffness_factor" in echo and "rolling_stability" not in echo
+    first = json.loads(next(folder.glob("*/input.json")).read_text())
+    old_settings = {k for k in first if k not in contract.SPECS and k != "profile"}
+    for f in folder.glob("*/input.json"):  # the options as given then, less the settings that are gone
+        f.write_text(json.dumps({k: v for k, v in json.loads(f.read_text()).items() if k not in old_settings}))
+    out = run_committed(folder, monkeypatch)
+    assert out.skipped == 0 and len(out.failed) == len(pd.read_csv(src / "design.csv"))
+    kept = [p for p in folder.rglob("result.json")]
+    assert len(kept) == len(pd.read_csv(src / "design.csv"))  # every old result is still there
 
 
 def test_the_committed_calibration_resumes_as_finished(tmp_path: Path, monkeypatch, capsys) -> None:

@@ -183,19 +183,24 @@ def test_bad_options_are_named_before_any_run(argv: list, fragment: str, tmp_pat
     assert not (tmp_path / "model_error").exists()
 
 
-def test_the_committed_bench_runs_are_reused_as_finished(tmp_path: Path, monkeypatch) -> None:
-    # results/model_error/derive/n12/ as committed (bench_tests.py's files beside their
-    # inputs.json): recognised as finished through the one "same run?" check, nothing runs.
+def test_the_committed_bench_runs_of_the_old_rolling_model_are_not_reused(tmp_path: Path, monkeypatch) -> None:
+    # results/model_error/derive/n12/ as committed was made before issue 18 (its bench files echo
+    # the old rolling settings): through the one "same run?" check it is another model today, so
+    # the extension runs its bench tests again instead of reusing them (stopped here at the first).
     src = RESULTS / "model_error" / "derive" / "n12"
     inputs = json.loads((src / "inputs.json").read_text())
     profile = inputs.pop("profile")
     shutil.copytree(src, tmp_path / "model_error" / "derive" / "n12")
+    calls: list[list[str]] = []
 
-    def no_run(cmd: list[str], **kwargs) -> subprocess.CompletedProcess:
-        raise AssertionError(f"a finished bench run was run again: {cmd}")
+    class Stop(Exception):
+        pass
 
-    monkeypatch.setattr(extension.driver, "run_script", no_run)
-    ext = extension.derive(tmp_path, MEASURED_CSV, 12, profile, 1, inputs)
-    committed = json.loads((RESULTS / "model_error" / "extension.json").read_text())
-    if committed.get("derived_profile") == profile and committed["settings"].get("grain_spheres") == 12:
-        assert ext["factors"] == pytest.approx(committed["factors"], rel=1e-12)
+    def record(cmd: list[str], **kwargs) -> subprocess.CompletedProcess:
+        calls.append(cmd)
+        raise Stop
+
+    monkeypatch.setattr(extension.driver, "run_script", record)
+    with pytest.raises(Stop):
+        extension.derive(tmp_path, MEASURED_CSV, 12, profile, 1, inputs)
+    assert calls and "bench_tests.py" in calls[0][1]

@@ -72,8 +72,12 @@ def build_report(results: Path) -> str:
     lines = ["# Calibration of quinoa DEM parameters on the repose angle: study report", "",
              f"Written by `python -m analysis stage report` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} "
              f"from the files under `{results.name}/`; regenerate it instead of editing it. Target: {target:g}° "
-             f"({where}). Angles are the paper's Eq. (1), θ = arctan(2l/D), unless a column says \"profile\" "
-             "(a line fitted to the heap's flanks).", "",
+             f"({where}). Angles are the paper's Eq. (1), θ = arctan(2l/D), with l the heap's apex, unless a "
+             "column says otherwise. Each run gives three readings:", "",
+             *[f"- `{k}`{' (the response)' if k == contract.RESPONSE else ''}: {v}."
+               for k, v in contract.readings().items()], "",
+             "Runs made before issue 18 (the rolling model before it) have no apex reading: their Eq. (1) angle "
+             "is the median of the five highest grain tops.", "",
              "## Where this study differs from the paper", "",
              *[f"- {t}" for t in differences(study, factors)], "",
              "## Decisions", "", *decisions_section(study), "",

@@ -32,10 +32,12 @@ def load_study(results: Path) -> dict[str, dict[str, Any]]:
 
 
 def run_table(resp: pd.DataFrame, columns: Sequence[str]) -> pd.DataFrame:
+    """The design columns, the angle readings the runs have (apex, top five, flanks), status and wall time."""
     cols = [c for c in columns if c in resp.columns]
-    out = resp[cols + [RESPONSE, "angle_profile_deg", "status", "wall_time_s"]].copy()
-    return out.rename(columns={RESPONSE: "angle Eq.1 [°]", "angle_profile_deg": "angle profile [°]",
-                               "wall_time_s": "wall time [s]"})
+    angles = [c for c in (RESPONSE, "angle_top5_deg", "angle_profile_deg") if c in resp.columns]
+    out = resp[cols + angles + ["status", "wall_time_s"]].copy()
+    return out.rename(columns={RESPONSE: "angle Eq.1 [°]", "angle_top5_deg": "angle top-5 [°]",
+                               "angle_profile_deg": "angle profile [°]", "wall_time_s": "wall time [s]"})
 
 
 def figures_md(study_stage: dict, results: Path) -> list[str]:

@@ -138,6 +138,12 @@ def model_error_section(results: Path) -> list[str]:
     folder = results / "model_error"
     path = folder / "summary.json"
     lines: list[str] = []
+    # Runs from before issue 18 have no apex reading in their responses (angle_top5_deg is new).
+    measured = folder / "measured" / "responses.csv"
+    if measured.is_file() and "angle_top5_deg" not in measured.read_text(encoding="utf-8").splitlines()[0]:
+        lines += ["**Old rolling model.** These runs were made before issue 18: rolling spring "
+                  "k_r = 2.25 k_n (μ_r R*)², cap arm the member radius, Eq. (1) at the median of the five "
+                  "highest grains. They describe that model; their rerun under today's is separate work.", ""]
     if not path.is_file():
         lines.append(not_run(f".venv/bin/python -m analysis model-error summary --results {r}",
                              "Measured against simulated: ")

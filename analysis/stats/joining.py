@@ -9,6 +9,7 @@ writes none.
 """
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,7 @@ import pandas as pd
 
 from analysis.errors import InputError
 from analysis.measured import condition_table, load_measured
+from analysis.tables import read_utf8
 from analysis.stats.discrepancy import ID, ONEHOT, RESERVED, VALUE
 
 __all__ = ["parse_encoding", "read_table", "read_pair", "join_tables"]
@@ -66,8 +68,10 @@ def _read_raw(
         series = condition_table(load_measured(path), quantity, pair)
         raw = series.astype(object).where(series.notna(), "").astype(str)
     else:
+        if not path.is_file():
+            raise InputError(f"--{role} {path}: no such file")
         try:
-            raw = pd.read_csv(path, dtype=str, keep_default_na=False)
+            raw = pd.read_csv(io.StringIO(read_utf8(path)), dtype=str, keep_default_na=False)
         except FileNotFoundError as exc:
             raise InputError(f"--{role} {path}: no such file") from exc
         except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
