@@ -8,6 +8,7 @@ its seed, so each number below is reproducible. Reference fractions come from
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -57,20 +58,37 @@ def run_cli(capsys, *args: str) -> tuple[int, str, str]:
     return code, out, err
 
 
-@pytest.mark.parametrize("noise_sd, n_seeds, min_reached, min_true", [
-    # The `paper` fake (Eq. 5) with its noise sd 0.5 deg: the mean of 3 verification runs
-    # has sd 0.29 deg = 1.03 %, so even a perfect point passes the 1 % rule in only 67 %
-    # of seeds. Measured: 12 of 20 seeds reached by the rule, 14 of 20 with the fake's
-    # noise-free angle at the chosen point within 1 %.
-    (0.5, 20, 0.5, 0.6),
-    # The same with the seed-to-seed sd of the paper's own three verification runs
-    # (28.55, 28.05, 28.37 deg: sd 0.25 deg), given to the calibration as --noise-sd;
-    # a perfect point passes in 95 % of seeds. Measured: 13 of 16 reached by the rule,
-    # 14 of 16 within 1 % in truth.
-    (0.25, 16, 0.7, 0.75),
+def perfect_pass_rate(noise_sd: float, n_verify: int = 3, tolerance_pct: float = 1.0) -> float:
+    """P(the mean of ``n_verify`` runs at a point whose true angle is the target lies within
+    ``tolerance_pct`` of it) = P(|Z| <= z) = erf(z/√2), z = 1 % of 28.14 / (noise_sd/√n)."""
+    z = tolerance_pct / 100 * TARGET / (noise_sd / np.sqrt(n_verify))
+    return math.erf(z / math.sqrt(2))
+
+
+@pytest.mark.parametrize("noise_sd, n_seeds", [
+    # the `paper` response (Eq. 5) with its own noise sd 0.5 deg (a perfect point passes 67 %)
+    (0.5, 20),
+    # the seed-to-seed sd of the paper's own three verification runs (28.55, 28.05, 28.37 deg:
+    # sd 0.25 deg), given to the calibration as --noise-sd (a perfect point passes 95 %)
+    (0.25, 16),
 ])
-def test_reaches_target_within_budget_on_most_seeds(tmp_path, noise_sd, n_seeds, min_reached, min_true):
+def test_reaches_target_within_budget_on_most_seeds(tmp_path, noise_sd, n_seeds):
+    """Thresholds from the requirement, not from measured rates (measured: 12/20 and 13/16 reached,
+    14/20 and 14/16 within 1 % in truth; results/calibration_benchmark/fake_benchmark.md has 100 seeds).
+
+    - "Most seeds": the noise-free angle at the chosen point lies within 1 % of the target
+      in more than half of the seeds.
+    - The 1 % rule on the mean of 3 verification runs cannot pass more often than at a perfect
+      point (``perfect_pass_rate``, from the normal CDF), give or take 3 binomial sd of n seeds;
+      a higher rate means the verification is not noisy as it should be. It must pass at least
+      half as often as at a perfect point: below that the calibration's own error, not the
+      verification noise, decides.
+    - Each seed's verification mean is that of runs at the chosen point: within 4 sd of the mean
+      of 3 runs (σ/√3) of the noise-free angle there (36 seeds: a false alarm has p ≈ 0.002).
+    """
     fake = analytic_response.RESPONSES["paper"]
+    perfect = perfect_pass_rate(noise_sd)
+    assert perfect == pytest.approx({0.5: 0.670, 0.25: 0.949}[noise_sd], abs=0.001)
     reached, true_ok = [], []
     for seed in range(n_seeds):
         r = run(tmp_path / str(seed), settings(seed=seed, noise_sd=noise_sd),
@@ -78,12 +96,16 @@ def test_reaches_target_within_budget_on_most_seeds(tmp_path, noise_sd, n_seeds,
         assert r["n_simulations"] <= 12
         assert r["n_verify"] == 3 and len(r["verification"]["angles_deg"]) == 3
         point = {s: r["chosen"][s] for s in r["factors"]}
+        truth = true_angle(point)
         reached.append(r["reached"])
-        true_ok.append(abs(true_angle(point) - TARGET) / TARGET <= 0.01)
-        assert r["reached"] == (r["verification"]["relative_error_of_mean_pct"] <= 1.0)
+        true_ok.append(abs(truth - TARGET) / TARGET <= 0.01)
+        mean = float(np.mean(r["verification"]["angles_deg"]))
+        assert abs(mean - truth) <= 4 * noise_sd / np.sqrt(3), (seed, mean, truth)
+        assert r["reached"] == (100 * abs(mean - TARGET) / TARGET <= 1.0)
     summary = f"reached {sum(reached)}/{n_seeds}, true angle within 1 % {sum(true_ok)}/{n_seeds}"
-    assert np.mean(reached) >= min_reached, summary
-    assert np.mean(true_ok) >= min_true, summary
+    assert np.mean(true_ok) > 0.5, summary
+    binomial_sd = np.sqrt(perfect * (1 - perfect) / n_seeds)
+    assert perfect / 2 <= np.mean(reached) <= perfect + 3 * binomial_sd, summary
 
 
 def test_resume_after_interruption_repeats_no_run(tmp_path):
@@ -140,6 +162,9 @@ def test_consistent_set_contains_the_true_solution_surface(tmp_path):
         runs = pd.read_csv(tmp_path / str(seed) / "responses.csv")
         gp = calibrate.fit_surrogate(s, runs, FACTORS)
         mask, *_ = calibrate.consistent_mask(gp, surface, TARGET, s.target_sd, s.level)
+        # The criterion is a 95 % one, |mu - target| <= 1.96 sqrt(s^2 + target_sd^2), so a calibrated
+        # surrogate keeps at least 95 % of the true surface's points; 0.9 allows for the points being
+        # one correlated surface, not independent draws (measured: 100 % in each of these seeds).
         assert mask.mean() >= 0.9, (seed, mask.mean())
         # the reported extent holds the true surface's consistent points, and the sample is consistent
         sample = pd.read_csv(tmp_path / str(seed) / "consistent_set.csv")
@@ -184,11 +209,33 @@ def test_cli_json_contract(tmp_path, capsys, stand_in):
     for key in ("chosen", "predicted_deg", "interval_mean_deg", "interval_new_run_deg", "n_simulations",
                 "verification", "reached", "rule", "consistent_set", "history", "settings"):
         assert key in r, key
-    assert {"E", "F", "G", "params"} <= set(r["chosen"])
-    assert {"relative_error_of_mean_pct", "mean_relative_error_pct", "angles_deg"} <= set(r["verification"])
-    assert set(r["consistent_set"]["extent"]) == {"E", "F", "G"}
+    # the chosen point: inside Table 2's region, the other factors at Table 2's middle
+    # (paper, Results: 0.25, 0.36, 0.38, 0.50, 0.11), echoed in the parameters that were run
+    ch = r["chosen"]
+    for sym, name in (("E", "mu_s_qq"), ("F", "mu_s_qp"), ("G", "mu_r_qq")):
+        lo, hi = FACTORS.at[sym, "low"], FACTORS.at[sym, "high"]
+        assert lo <= ch[sym] <= hi and ch["params"][name] == ch[sym], sym
+        e_lo, e_hi = r["consistent_set"]["extent"][sym]
+        assert lo <= e_lo <= e_hi <= hi, sym
+    assert {k: ch["params"][k] for k in ("poisson_quinoa", "poisson_pla", "restitution_qq", "restitution_qp",
+                                         "mu_r_qp")} == pytest.approx({"poisson_quinoa": 0.25, "poisson_pla": 0.36,
+                                                                      "restitution_qq": 0.38, "restitution_qp": 0.5,
+                                                                      "mu_r_qp": 0.11})
+    # intervals: the mean's inside the new run's, both around the prediction
     lo, hi = r["interval_mean_deg"]
-    assert lo < r["predicted_deg"] < hi
+    nlo, nhi = r["interval_new_run_deg"]
+    assert nlo < lo < r["predicted_deg"] < hi < nhi
+    # the verification by hand: relative error of each run and of the mean, and the t-test with
+    # 2 df, p = 1 − |t|/√(2 + t²) (closed form of Student's t with 2 df)
+    v = r["verification"]
+    a = np.array(v["angles_deg"])
+    assert len(a) == r["n_verify"] == 3
+    assert v["relative_errors_pct"] == pytest.approx(list(100 * np.abs(a - TARGET) / TARGET))
+    assert v["mean_relative_error_pct"] == pytest.approx(np.mean(100 * np.abs(a - TARGET) / TARGET))
+    assert v["relative_error_of_mean_pct"] == pytest.approx(100 * abs(a.mean() - TARGET) / TARGET)
+    t = (a.mean() - TARGET) / (a.std(ddof=1) / np.sqrt(3))
+    assert v["t"] == pytest.approx(t) and v["t_test_p"] == pytest.approx(1 - abs(t) / np.sqrt(2 + t * t))
+    assert r["reached"] == (v["relative_error_of_mean_pct"] <= 1.0)
     code, out, err = run_cli(capsys, "--target", "28.14", "--out", str(tmp_path / "c"), "--region", "table2",
                              "--seed", "2")
     assert code == 0 and "reached:" in out and "consistent set" in out
