@@ -74,12 +74,9 @@ def template_extents(template: list[tuple[tuple[float, float, float], float]]) -
     return tuple(float(v) for v in (c + r[:, None]).max(axis=0) - (c - r[:, None]).min(axis=0))
 
 
-def template_volume(template: list[tuple[tuple[float, float, float], float]], n: int = 80) -> float:
-    """Volume of the union of the member spheres [m^3], overlaps counted once.
-
-    Counted on a regular ``n``^3 grid over the bounding box (deterministic;
-    relative error below 0.5 % at n = 80).
-    """
+def _template_grid(template: list[tuple[tuple[float, float, float], float]], n: int):
+    """Centres of a regular ``n``^3 grid over the clump's bounding box, which of them lie
+    inside a member sphere, and the box's corners."""
     c = np.array([m[0] for m in template])
     r = np.array([m[1] for m in template])
     lo, hi = (c - r[:, None]).min(axis=0), (c + r[:, None]).max(axis=0)
@@ -89,6 +86,16 @@ def template_volume(template: list[tuple[tuple[float, float, float], float]], n:
     inside = np.zeros(len(pts), dtype=bool)
     for ci, ri in zip(c, r):
         inside |= ((pts - ci) ** 2).sum(axis=1) <= ri * ri
+    return pts, inside, lo, hi
+
+
+def template_volume(template: list[tuple[tuple[float, float, float], float]], n: int = 80) -> float:
+    """Volume of the union of the member spheres [m^3], overlaps counted once.
+
+    Counted on a regular ``n``^3 grid over the bounding box (deterministic;
+    relative error below 0.5 % at n = 80).
+    """
+    _, inside, lo, hi = _template_grid(template, n)
     return float(inside.mean() * np.prod(hi - lo))
 
 
@@ -99,15 +106,7 @@ def template_inertia_min(template: list[tuple[tuple[float, float, float], float]
     Integrated on the same regular ``n``^3 grid as :func:`template_volume` (overlaps
     counted once; within 1 % of YADE's discretised clump inertia).
     """
-    c = np.array([m[0] for m in template])
-    r = np.array([m[1] for m in template])
-    lo, hi = (c - r[:, None]).min(axis=0), (c + r[:, None]).max(axis=0)
-    axes = [lo[k] + (np.arange(n) + 0.5) * (hi[k] - lo[k]) / n for k in range(3)]
-    gx, gy, gz = np.meshgrid(*axes, indexing="ij")
-    pts = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
-    inside = np.zeros(len(pts), dtype=bool)
-    for ci, ri in zip(c, r):
-        inside |= ((pts - ci) ** 2).sum(axis=1) <= ri * ri
+    pts, inside, lo, hi = _template_grid(template, n)
     q = pts[inside] - pts[inside].mean(axis=0)
     dm = density * float(np.prod(hi - lo)) / n ** 3
     tensor = dm * ((q ** 2).sum() * np.eye(3) - q.T @ q)
