@@ -98,16 +98,17 @@ def test_glued_grain_plate_responds_to_quinoa_quinoa_friction(bench) -> None:
     assert hi["detail"][0]["tan_onset"] > lo["detail"][0]["tan_onset"] + 0.2
 
 
-@pytest.mark.parametrize("mu_r", [0.03, 0.19])  # the ends of Table 2's range for H
+# The low end and the middle of Table 2's range for H.  At 0.19 the cap (mu_r R_arm = 0.15 mm since
+# issue 18's arm) can hold the grain on one member, so the rim pose of two contacts is not reached.
+@pytest.mark.parametrize("mu_r", [0.03, 0.11])
 def test_grain_on_its_rim_rolls_over_its_polygon_against_the_rolling_cap(bench, mu_r: float) -> None:
     res = bench("rolling", "--pair", "qp", "--repeats", "1", mu_r_qp=mu_r)
     d = res["detail"][0]
     assert res["orientation"] == "edge" and d["rest_pose"] == "edge" and d["rest_contacts"] == 2
     assert d["motion"] == "roll" and d["roll_ratio"] > 0.8
-    # Statics of tipping over the downhill member against its rolling cap mu_r r |Fn|:
-    # m g sin(b) h = m g cos(b) (span/2 + mu_r r)  ->  tan(b) = (span/2 + mu_r r) / h.
-    r = res["params"]["grain_thickness"] / 2.0
-    theory = (d["rest_span_x_m"] / 2.0 + mu_r * r) / d["rest_height_m"]
+    # Statics of tipping over the downhill member against its rolling cap mu_r R_arm |Fn|:
+    # m g sin(b) h = m g cos(b) (span/2 + mu_r R_arm)  ->  tan(b) = (span/2 + mu_r R_arm) / h.
+    theory = (d["rest_span_x_m"] / 2.0 + mu_r * res["rolling_arm_m"]) / d["rest_height_m"]
     assert d["tan_onset"] == pytest.approx(theory, rel=0.04)
     assert d["tan_onset"] < res["params"]["mu_s_qp"]  # it rolled before it could slide
     assert res["model"]["mean"] == d["tan_onset"]
@@ -115,8 +116,8 @@ def test_grain_on_its_rim_rolls_over_its_polygon_against_the_rolling_cap(bench, 
 
 def test_raising_input_rolling_friction_raises_rolling_onset(bench) -> None:
     lo = bench("rolling", "--pair", "qp", "--repeats", "1", mu_r_qp=0.03)["detail"][0]["tan_onset"]
-    hi = bench("rolling", "--pair", "qp", "--repeats", "1", mu_r_qp=0.19)["detail"][0]["tan_onset"]
-    assert hi - lo > 0.5 * (0.19 - 0.03)
+    hi = bench("rolling", "--pair", "qp", "--repeats", "1", mu_r_qp=0.11)["detail"][0]["tan_onset"]
+    assert hi - lo > 0.5 * (0.11 - 0.03)
 
 
 def rim_centres(p: dict, n: int) -> list[tuple[float, float]]:

@@ -86,8 +86,9 @@ def test_tiny_heap_writes_the_contract(tiny_run: Path, tmp_path: Path) -> None:
         shutil.copy(tiny_run / name, rebuilt / name)
     cp = run_script("heap_vtk.py", rebuilt)
     assert cp.returncode == 0, cp.stderr[-2000:]
+    # heap.csv keeps 8 significant digits of mm-sized coordinates: rounding below 1 nm.
     n = 6 * res["grains_on_chassis"]
-    assert vtk_points(rebuilt / "heap.vtk", n) == pytest.approx(vtk_points(tiny_run / "heap.vtk", n), rel=1e-6, abs=1e-12)
+    assert vtk_points(rebuilt / "heap.vtk", n) == pytest.approx(vtk_points(tiny_run / "heap.vtk", n), rel=1e-6, abs=1e-9)
     assert not (tiny_run / "checkpoint.yade.gz").exists()
 
 

@@ -651,7 +651,8 @@ def run_test(test: str, pair: str, p: dict, repeats: int, proto: Protocol) -> di
     key = INPUT_KEY[(test, pair)]
     out: dict = {"test": test, "pair": pair, "profile": p["profile"], "seed": p["seed"], "repeats": repeats,
                  "orientation": proto.orientation, "input": {"name": key, "value": p[key]},
-                 "paper_measured": {"value": MEASURED[(test, pair)], "repeats": PAPER_REPEATS}}
+                 "paper_measured": {"value": MEASURED[(test, pair)], "repeats": PAPER_REPEATS},
+                 "rolling_arm_m": m.arm}
     if test == "drop":
         out["model"] = stats([r["e"] for r in detail])
         out["model_direct_only"] = stats([r["e"] for r in detail if r["direct"]])
