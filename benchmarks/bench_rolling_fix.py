@@ -44,13 +44,13 @@ def main(argv: list[str] | None = None) -> int:
     O.load(str(a.checkpoint))
     from yade.wrapper import Facet
 
-    facets = [b.id for b in O.bodies if isinstance(b.shape, Facet)]
+    facets = [b for b in O.bodies if isinstance(b.shape, Facet)]
     times: dict[str, list[float]] = {k: [] for k in VARIANTS}
     cpu: dict[str, list[float]] = {k: [] for k in VARIANTS}
     import __main__
 
     grains = sum(1 for b in O.bodies if b.isClump)
-    contacts = sum(1 for f in facets for i in O.bodies[f].intrs() if i.isReal)
+    contacts = sum(1 for f in facets for i in f.intrs() if i.isReal)
     for _ in range(a.repeats):
         for name, period in VARIANTS.items():
             model = Q.Model(P.resolve(raw | {"rolling_fix_period": period or 1}), existing=True)

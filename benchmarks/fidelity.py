@@ -2,7 +2,7 @@
 
 Usage::
 
-    .venv/bin/python benchmarks/fidelity.py [--study NAME ...] [--workers N] [--seeds N] [--out DIR] [--report-only]
+    .venv/bin/python benchmarks/fidelity.py [--study NAME ...] [--workers N] [--seeds N] [--target-ci DEG] [--out DIR] [--report-only]
 
 The studies, their points and groups, and what the tables hold are described in
 ``analysis/study/fidelity.py`` (the package holds them because the report titles its
@@ -25,13 +25,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--study", action="append", choices=sorted(fidelity.STUDIES),
                     help="studies to run (repeatable; default all, in the order above)")
     ap.add_argument("--workers", type=int, help="runs at a time (default: one per core)")
-    ap.add_argument("--seeds", type=int, help="seeds per point (default: the study's)")
+    ap.add_argument("--seeds", type=int, help="seeds per point (default: the study's; with --target-ci the most)")
+    ap.add_argument("--target-ci", type=float, metavar="DEG",
+                    help=f"add seed pairs ({fidelity.MIN_SEEDS} first, then {fidelity.SEED_STEP} at a time) "
+                         "until every paired difference's 95 %% half width is at most DEG")
     ap.add_argument("--out", type=Path, default=RESULTS / "fidelity", help="folder (default %(default)s)")
     ap.add_argument("--report-only", action="store_true", help="tabulate the finished runs, run nothing")
     args = ap.parse_args(argv)
+    if args.seeds is not None and args.seeds < 2:
+        ap.error(f"--seeds: {args.seeds} is below 2 (a paired interval needs two pairs)")
+    if args.target_ci is not None and not args.target_ci > 0:
+        ap.error(f"--target-ci: {args.target_ci} is not a positive half width in degrees")
     if not args.report_only:
         for name in args.study or list(fidelity.STUDIES):
-            fidelity.run_study(name, args.out, args.workers, args.seeds)
+            fidelity.run_study(name, args.out, args.workers, args.seeds, args.target_ci)
     text = fidelity.write_tables(args.out)
     if text is None:
         print(f"no finished runs under {args.out}", file=sys.stderr)

@@ -160,6 +160,8 @@ def main(argv: list[str]) -> int:
         "steps": 1000,
         "time_step_s": 1e-3,
         "wall_time_s": 0.01 + float(os.environ.get("FAKE_REPOSE_SLEEP", "0")),
+        "cpu_time_s": 0.01,
+        "rolling_fix_cpu_s": 0.0,
         "peak_memory_mb": 1.0,
         "seed": p["seed"],
         "yade_version": "fake_repose (not a simulation)",

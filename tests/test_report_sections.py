@@ -366,8 +366,8 @@ def test_report_of_an_empty_results_folder(tmp_path: Path) -> None:
     text = report.build_report(tmp_path)
     positions = [text.index(h) for h in ("## Run costs", *SECTIONS)]
     assert positions == sorted(positions)  # after "Run costs", in this order
-    # verify, fidelity, profiles, calibrate, chain, benchmark, model error
-    assert text.count("not run yet: `") == 7
+    # verify, study profile, fidelity, profiles, calibrate, chain, benchmark, model error
+    assert text.count("not run yet: `") == 8
     for stage in ("pb", "steepest", "bbd"):  # the chain's stages name both commands
         assert (f"Not run yet: `./run_all.sh --results {tmp_path}` runs it with the stages before it (this stage "
                 f"alone: `.venv/bin/python -m analysis stage {stage} --results {tmp_path}`).") in text
@@ -385,3 +385,22 @@ def test_report_with_only_the_side_studies(tmp_path: Path) -> None:
     assert "12 (6 initial, 3 sequential, 3 verification; budget 12)" in fewer
     assert "The full chain: not run yet" in fewer
     assert "mean shift -5.62°" in model
+
+
+def test_study_profile_verdict_and_default(tmp_path: Path) -> None:
+    """The rule's verdict from profile_check/fidelity.csv, with DEFAULT_PROFILE beside it."""
+    from analysis import contract
+
+    assert "not run yet" in report.speed_section(tmp_path)[0]
+    rows = [("profile", "low", "paper", 12, 21.0, 1.1, 8.0, 1500.0, 0.0, 0.0),
+            ("profile", "low", "fast", 12, 21.4, 1.2, 8.3, 90.0, 0.4, 0.6),
+            ("profile", "high", "paper", 12, 37.2, 1.3, 27.0, 2100.0, 0.0, 0.0),
+            ("profile", "high", "fast", 12, 36.5, 1.2, 26.6, 140.0, -0.7, 0.8)]
+    (tmp_path / "profile_check").mkdir()
+    pd.DataFrame(rows, columns=FIDELITY_COLUMNS).to_csv(tmp_path / "profile_check" / "fidelity.csv", index=False)
+    text = "\n".join(report.speed_section(tmp_path))
+    assert "| high | fast | 12 | 36.50 | 1.20 | -0.70 | 0.80 | 140 |" in text
+    assert "Study profile by issue 18's rule: **`fast`**" in text
+    assert "+0.40 ± 0.60° at the low point; -0.70 ± 0.80° at the high point" in text
+    assert f"`DEFAULT_PROFILE` is `{contract.DEFAULT_PROFILE}`" in text
+    assert ("as the rule says" in text) == (contract.DEFAULT_PROFILE == "fast")

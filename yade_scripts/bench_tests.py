@@ -364,7 +364,7 @@ class Scene:
 
     def fix(self) -> None:
         """The study's quinoa-PLA rolling correction (facets only)."""
-        self.m.fix_pla_contacts(self.facets)
+        self.m.fix_pla_contacts([O.bodies[i] for i in self.facets])
 
 
 def newton() -> NewtonIntegrator:

@@ -48,6 +48,17 @@ def big_plane(m: Q.Model, z: float = 0.0, half: float = 0.05) -> int:
     return Q.facet([(-half, -half, z), (3 * half, -half, z), (-half, 3 * half, z)], m.pla)
 
 
+def _engines(m: Q.Model, facets: list[int], extra: list | None = None):
+    """Install the study's engines (``extra`` before the integrator) with the PLA pass on ``facets``.
+
+    Returns the integrator (``NewtonIntegrator``), whose gravity some scenes tilt.
+    """
+    bodies = [O.bodies[i] for i in facets]
+    globals()["fix"] = lambda: m.fix_pla_contacts(bodies)
+    O.engines = m.engines(extra or [], fix_command="fix()")
+    return [e for e in O.engines if e.label == "newton"][0]
+
+
 def drop(body: str, target: str, e: float, height: float, mass_fix: bool = True) -> dict:
     """Drop a sphere or a clump (one member lowest, under its centre of mass) from ``height``.
 
@@ -91,9 +102,8 @@ def drop(body: str, target: str, e: float, height: float, mass_fix: bool = True)
             rec["apex"] = st.pos[2] - floor - lowest
             O.pause()
 
-    O.engines = m.engines([PyRunner(iterPeriod=1, command="watch()")], fix_command="fix()")
     globals()["watch"] = watch
-    globals()["fix"] = lambda: m.fix_pla_contacts(facets)
+    _engines(m, facets, [PyRunner(iterPeriod=1, command="watch()")])
     O.run(int(1.0 / O.dt), True)
     e_h = math.sqrt(rec["apex"] / height) if rec["apex"] is not None and rec["apex"] > 0 else None
     e_v = rec["v_out"] / rec["v_in"] if rec["v_out"] is not None else None
@@ -111,9 +121,7 @@ def tilt(angle_deg: float, mu: float, duration: float = 0.2) -> dict:
     m = model(mu_s_qp=mu)
     facets = [big_plane(m)]
     bid = m.add_grain((0.0, 0.0, m.p["grain_thickness"] / 2.0 + 1e-6), (1.0, 0.0, 0.0, 0.0))
-    O.engines = m.engines(fix_command="fix()")
-    globals()["fix"] = lambda: m.fix_pla_contacts(facets)
-    newton = [e for e in O.engines if e.label == "newton"][0]
+    newton = _engines(m, facets)
     O.run(int(0.05 / O.dt), True)
     start = Vector3(O.bodies[bid].state.pos)
     b = math.radians(angle_deg)
@@ -137,8 +145,7 @@ def roll(mu_r: float, v0: float, profile: str = "paper") -> dict:
     facets = [big_plane(m, half=0.2)]
     r = m.r_member
     bid = O.bodies.append(Q.utils.sphere((0, 0, r), r, material=m.quinoa))
-    O.engines = m.engines(fix_command="fix()")
-    globals()["fix"] = lambda: m.fix_pla_contacts(facets)
+    _engines(m, facets)
     O.run(int(0.02 / O.dt), True)  # settle on the plane
     st = O.bodies[bid].state
     x0 = st.pos[0]
@@ -213,8 +220,7 @@ def spin(body: str, mu_r: float, omega0: float, profile: str = "paper") -> dict:
     m = model(profile, mu_s_qp=0.0, mu_r_qp=mu_r)
     facets = [big_plane(m)]
     bid, _, inertia = _body(m, body, 0.0)
-    O.engines = m.engines(fix_command="fix()")
-    globals()["fix"] = lambda: m.fix_pla_contacts(facets)
+    _engines(m, facets)
     O.run(int(0.02 / O.dt), True)  # settle: F_n = m g
     st = O.bodies[bid].state
     _set_spin(st, Vector3(omega0, 0.0, 0.0))
@@ -269,9 +275,7 @@ def impact(body: str, mu_r: float, v: float, omega0: float, profile: str = "pape
             O.bodies[plane].material = O.materials[m.quinoa]
         facets = [plane] if target == "pla" else []
         bid, _, inertia = _body(m, body, 0.0, lift=1e-5)
-        O.engines = m.engines(fix_command="fix()")
-        globals()["fix"] = lambda: m.fix_pla_contacts(facets)
-        newton = [e for e in O.engines if e.label == "newton"][0]
+        newton = _engines(m, facets)
         newton.gravity = Vector3(0.0, 0.0, 0.0)  # the impact alone: no weight before or after
         st = O.bodies[bid].state
         a = math.radians(angle_deg)
@@ -309,9 +313,7 @@ def slope(ratio: float, mu_r: float, duration: float = 0.3, profile: str = "pape
     facets = [big_plane(m, half=0.2)]
     r = m.r_member
     bid = O.bodies.append(Q.utils.sphere((0, 0, r), r, material=m.quinoa))
-    O.engines = m.engines(fix_command="fix()")
-    globals()["fix"] = lambda: m.fix_pla_contacts(facets)
-    newton = [e for e in O.engines if e.label == "newton"][0]
+    newton = _engines(m, facets)
     O.run(int(0.02 / O.dt), True)
     st = O.bodies[bid].state
     x0 = st.pos[0]
@@ -342,8 +344,7 @@ def first(mu_r_qq: float, mu_r_qp: float, profile: str = "paper") -> dict:
     bid = O.bodies.append(Q.utils.sphere((0, 0, r + 2e-6), r, material=m.quinoa))
     st = O.bodies[bid].state
     st.vel, st.angVel = Vector3(0.0, 0.0, -0.05), Vector3(0.0, 200.0, 0.0)
-    O.engines = m.engines(fix_command="fix()")
-    globals()["fix"] = lambda: m.fix_pla_contacts(facets)
+    _engines(m, facets)
     ratios, caps, w_before = [], [], st.angVel[1]
 
     def record() -> bool:
@@ -369,7 +370,7 @@ def pairs() -> dict:
     m.add_grain((0.0, 0.0, 1.5 * t - 3e-5), (1.0, 0.0, 0.0, 0.0))
     O.engines = m.engines()
     O.run(1, True)
-    m.fix_pla_contacts(facets)
+    m.fix_pla_contacts([O.bodies[i] for i in facets])
     out: dict = {"check": "pairs", "qq": [], "qp": []}
     for i in O.interactions:
         if not i.isReal:

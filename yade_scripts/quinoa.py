@@ -242,8 +242,11 @@ class Model:
             NewtonIntegrator(gravity=(0.0, 0.0, -GRAVITY), damping=0.0, label="newton"),
         ] + list(extra or [])
 
-    def fix_pla_contacts(self, facet_ids: list[int]) -> int:
+    def fix_pla_contacts(self, facets: list) -> int:
         """Hold every quinoa-PLA contact to its own rolling cap, from its first step.
+
+        ``facets`` are the PLA facet bodies (``O.bodies[i]``), fetched once per scene:
+        looking them up on every call was about a third of the pass's cost (measured alone).
 
         Run after the interaction loop, every step.  Two defects of YADE 2023.02a are
         corrected here, on PLA contacts:
@@ -267,15 +270,18 @@ class Model:
         kr = self.kr if cap > 0 else 0.0
         zero = yade.Vector3(0.0, 0.0, 0.0)
         n = 0
-        for fid in facet_ids:
-            for i in O.bodies[fid].intrs():
+        for body in facets:
+            fid = body.id
+            for i in body.intrs():
                 ph = i.phys
                 if ph is None:  # a potential contact (bounding boxes only)
                     continue
                 # After its first step a contact with a normal force is capped by the law itself:
                 # only new contacts and contacts at zero normal force need work (cheap tests first:
-                # this pass runs every step over every facet contact).
-                new_contact = ph.maxBendPl != cap or ph.kr != kr
+                # this pass runs every step over every facet contact).  Ip2 gives a new contact
+                # maxBendPl = 1.5 cap_qq, and kr = 0 exactly when cap_qq = 0: a new contact whose
+                # maxBendPl equals cap already has the right kr, so kr needs no read here.
+                new_contact = ph.maxBendPl != cap
                 if not new_contact and ph.normalForce.squaredNorm() > 0.0:
                     continue
                 if new_contact:

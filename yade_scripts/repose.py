@@ -108,7 +108,7 @@ class Repose:
         # growth: (t, left the funnel, on the chassis) over the last full_heap_window_s.
         self.state = {"generated": 0, "removed": 0, "rest_since": None,
                       "feed_cap": None, "heap_full_at_s": None, "growth": [],
-                      "stop_reason": None, "wall_time_s": 0.0, "segments": 0,
+                      "stop_reason": None, "wall_time_s": 0.0, "cpu_time_s": 0.0, "fix_cpu_s": 0.0, "segments": 0,
                       "checks": 0, "trace": [], "rng": None, "grains": [], "provenance": []}
 
     # -- set-up ------------------------------------------------------------------------
@@ -124,6 +124,7 @@ class Repose:
         # 4 bands in height: smaller facet boxes, fewer candidate contacts (README "Speed").
         self.facets += Q.cone_facets(self.r_out, self.z_outlet, self.r_top, self.z_top, 48,
                                      self.model.pla, rings=4)
+        self.facet_bodies = [O.bodies[i] for i in self.facets]
         O.dt = self.model.dt
         steps = lambda seconds: max(1, int(round(seconds / O.dt)))  # noqa: E731
         O.engines = self.model.engines([
@@ -143,7 +144,8 @@ class Repose:
         O.load(str(path))
         self.state = json.loads(O.tags["run_state"])
         self.model = Q.Model(self.p, existing=True)
-        self.facets = [b.id for b in O.bodies if isinstance(b.shape, Facet)]
+        self.facet_bodies = [b for b in O.bodies if isinstance(b.shape, Facet)]
+        self.facets = [b.id for b in self.facet_bodies]
         self.rng = self.np.random.default_rng()
         self.rng.bit_generator.state = self.state["rng"]
         self.log(f"resumed from {path.name} at t = {O.time:.4f} s, step {O.iter}, "
@@ -211,8 +213,11 @@ class Repose:
                      f"over {window} s; feeding stops at {st['generated']} grains")
 
     def fix_contacts(self) -> None:
-        """Quinoa-PLA rolling caps (one ``eta`` per functor in YADE)."""
-        self.model.fix_pla_contacts(self.facets)
+        """Quinoa-PLA rolling caps (one ``eta`` per functor in YADE), its CPU time counted."""
+        t = time.process_time()
+        self.model.fix_pla_contacts(self.facet_bodies)
+        if "fix_cpu_s" in self.state:
+            self.state["fix_cpu_s"] += time.process_time() - t
 
     def housekeeping(self) -> None:
         """Remove grains past the chassis rim, detect blow-up, rest and the time limit."""
@@ -271,8 +276,7 @@ class Repose:
         """Save the scene with the Python state inside, atomically."""
         O = self.O
         self.state["rng"] = self.rng.bit_generator.state
-        self.state["wall_time_s"] += time.time() - self.t_wall
-        self.t_wall = time.time()
+        self.lap()
         O.tags["run_state"] = json.dumps(self.state)
         tmp = self.outdir / f".tmp.{os.getpid()}.{CHECKPOINT}"
         O.save(str(tmp))
@@ -280,13 +284,21 @@ class Repose:
 
     # -- run and measure ---------------------------------------------------------------
     def run(self) -> None:
-        self.t_wall = time.time()
+        self.t_wall, self.t_cpu = time.time(), time.process_time()
         self.state["segments"] += 1
         self.state.setdefault("provenance", []).append(provenance(Path(__file__).resolve().parents[1]))
         # Profiling on request only (benchmarks): per-engine times cost a little.
         self.O.timingEnabled = os.environ.get("QUINOA_TIMING") == "1"
         self.O.run(-1, True)
-        self.state["wall_time_s"] += time.time() - self.t_wall
+        self.lap()
+
+    def lap(self) -> None:
+        """Add the wall and CPU time since the last lap to the run's totals."""
+        now, cpu = time.time(), time.process_time()
+        self.state["wall_time_s"] += now - self.t_wall
+        if "cpu_time_s" in self.state:  # absent in a checkpoint saved before it was counted
+            self.state["cpu_time_s"] += cpu - self.t_cpu
+        self.t_wall, self.t_cpu = now, cpu
 
     def engine_times(self) -> dict:
         """Seconds spent per engine in this segment (``O.timingEnabled``)."""
@@ -381,6 +393,9 @@ class Repose:
             "time_step_s": self.O.dt,
             "rayleigh_time_step_s": self.model.dt_rayleigh,
             "wall_time_s": self.state["wall_time_s"],
+            # The run's CPU time and the part of it in the quinoa-PLA pass (docs/speed.md).
+            "cpu_time_s": self.state.get("cpu_time_s"),
+            "rolling_fix_cpu_s": self.state.get("fix_cpu_s"),
             "run_segments": self.state["segments"],
             "peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
             "seed": p["seed"],

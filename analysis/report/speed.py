@@ -6,10 +6,12 @@ from pathlib import Path
 
 import pandas as pd
 
+from analysis import contract
 from analysis.report.markdown import fmt, interval, md_table, not_run, num, shown_path, sig
 from analysis.study import fidelity
 
-__all__ = ["PROFILE_FIGURES", "PROFILE_RATIOS", "fidelity_studies", "fidelity_section", "profiles_section", "speed_section"]
+__all__ = ["PROFILE_FIGURES", "PROFILE_RATIOS", "fidelity_studies", "fidelity_section", "profiles_section",
+           "study_profile_section", "speed_section"]
 
 
 # bench_profiles.py's figures: label of each (its FIGURES, in its order); others are shown by key.
@@ -101,6 +103,47 @@ def fidelity_section(results: Path) -> list[str]:
     return lines[:-1]
 
 
+def study_profile_section(results: Path) -> list[str]:
+    """Which profile the study runs: ``<results>/profile_check/fidelity.csv`` and the rule's verdict.
+
+    Parameters
+    ----------
+    results
+        The results folder.
+
+    Returns
+    -------
+    list of str
+        Markdown lines: the paired `fast`-against-`paper` differences per point, the verdict
+        of :func:`analysis.study.fidelity.choose_profile`, and ``DEFAULT_PROFILE`` beside it;
+        a "not run yet" line when the file is missing.
+    """
+    path = results / "profile_check" / "fidelity.csv"
+    command = (".venv/bin/python benchmarks/fidelity.py --study profile --out "
+               f"{shown_path(results / 'profile_check')} --workers 2 --target-ci 1")
+    if not path.is_file():
+        return [not_run(command, "Study profile (`fast` against `paper`, issue 18): ")]
+    table = pd.read_csv(path)
+    table = table[table["study"] == "profile"]
+    rows = pd.DataFrame({
+        "point": table["point"], "group": table["group"], "runs": table["n"].astype(int),
+        "apex angle mean [°]": [fmt(v, ".2f") for v in table["angle_mean_deg"]],
+        "sd [°]": [fmt(v, ".2f") for v in table["angle_sd_deg"]],
+        "difference to `paper` [°]": [fmt(v, "+.2f") for v in table["diff_deg"]],
+        "95 % CI ± [°]": [fmt(v, ".2f") for v in table["diff_ci95_deg"]],
+        "wall median [s]": [fmt(v, ".0f") for v in table["wall_median_s"]]})
+    choice = fidelity.choose_profile(table)
+    default = contract.DEFAULT_PROFILE
+    if choice["complete"]:
+        agree = (f"`DEFAULT_PROFILE` is `{default}`" + (", as the rule says." if default == choice["profile"]
+                 else f": **not** the rule's `{choice['profile']}`."))
+    else:
+        agree = f"`DEFAULT_PROFILE` stays `{default}` until the comparison is decisive."
+    return [f"Study profile (`profile_check/fidelity.csv`, `{command}`): the same seeds in both profiles at the "
+            "design's low and high points, reduced heap; apex angle (Eq. 1).", "", md_table(rows), "",
+            fidelity.decision_text(table) + " " + agree]
+
+
 def profiles_section(results: Path) -> list[str]:
     """The fast profile's figures against the paper profile's, from ``<results>/speed/profiles.json``.
 
@@ -169,9 +212,9 @@ def profiles_section(results: Path) -> list[str]:
 
 
 def speed_section(results: Path) -> list[str]:
-    """Section "Speed": the fidelity tables and the cost per run.
+    """Section "Speed": the study's profile, the fidelity tables and the cost per run.
 
-    See :func:`fidelity_section` and :func:`profiles_section`.
+    See :func:`study_profile_section`, :func:`fidelity_section` and :func:`profiles_section`.
 
     Parameters
     ----------
@@ -183,4 +226,4 @@ def speed_section(results: Path) -> list[str]:
     list of str
         Markdown lines.
     """
-    return [*fidelity_section(results), "", *profiles_section(results)]
+    return [*study_profile_section(results), "", *fidelity_section(results), "", *profiles_section(results)]

@@ -2,7 +2,7 @@
 
 Usage::
 
-    .venv/bin/python benchmarks/fidelity.py [--study NAME ...] [--workers N] [--out DIR]
+    .venv/bin/python benchmarks/fidelity.py [--study NAME ...] [--workers N] [--seeds N] [--target-ci DEG] [--out DIR]
 
 Each study changes one setting of the `fast` profile back towards the paper's and
 runs the same parameter points with the same seeds (paired: a difference between
@@ -10,10 +10,11 @@ groups is not seed noise of one of them):
 
 * ``profile`` (issue 18, the rolling model of EDEM's standard rolling friction): the
   `fast` profile against the `paper` profile, paired by seed, at the design's low and
-  high points on the reduced heap, 25 seeds (``--seeds`` to change): the comparison
-  that sets ``params.DEFAULT_PROFILE``.  Write it to its own folder
-  (``--study profile --out results/profile_check``): the other studies' committed runs
-  belong to the rolling model before issue 18.
+  high points on the reduced heap, up to 25 seeds (``--seeds`` to change), with
+  ``--target-ci 1`` until each paired difference is known to +-1 deg (95 %): the
+  comparison that sets ``params.DEFAULT_PROFILE``.  Written to its own folder
+  (``--study profile --out results/profile_check --target-ci 1``): the other studies'
+  committed runs belong to the rolling model before issue 18.
 * ``modulus``: Young's modulus 390 (the paper's) / 100 / 20 / 5 / 2 MPa for quinoa, PLA
   at 6.03 times it as in Table 1, at the paper's 0.20 T_R, on a *reduced heap* (``params.REDUCED_HEAP``: 20 mm chassis
   10 mm under the outlet, 600 grains; the heap holds ~200 grains instead of ~3,000) --
@@ -22,6 +23,9 @@ groups is not seed noise of one of them):
   the fast modulus, reduced heap.
 * ``paper_point``: the `fast` profile at the paper's calibrated point, four seeds: the
   spread that the complete `paper`-profile run (``results/paper_full``) must fall within.
+* ``calibrated`` (issue 18): three seeds at full size at the paper's calibrated point
+  under ``params.DEFAULT_PROFILE`` (``--study calibrated --out results/calibrated_point``):
+  each run's three readings, wall and CPU time, steps and peak memory (:func:`run_rows`).
 * ``full_heap``: feeding stopped when the heap is full against 6,000 grains fed, full size.
 * ``feed_rate``: 2,000 against 3,000 grains/s, full size.
 
@@ -57,6 +61,9 @@ REDUCED = contract.REDUCED_HEAP
 POINTS = {"low": (0.24, 0.32, 0.05), "middle": (0.47, 0.49, 0.12), "high": (0.70, 0.66, 0.19),
           "paper": (0.26, 0.38, 0.08)}
 PLA_PER_QUINOA = 2350.0 / 390.0  # Table 1
+MIN_SEEDS = 10  # seed pairs before a sequential study first looks at its intervals
+SEED_STEP = 2   # seed pairs added per look: 4 runs keep two workers busy
+TOLERANCE_DEG = 1.0  # issue 18: the default profile's mean paired difference to `paper`, at most
 
 
 @dataclass(frozen=True)
@@ -69,6 +76,7 @@ class Study:
     points: tuple[str, ...]
     seeds: int
     base: dict[str, Any] = field(default_factory=dict)
+    profile: str | None = "fast"  # None: the study's default, ``params.DEFAULT_PROFILE``
 
 
 def modulus(e_quinoa: float) -> dict[str, float]:
@@ -90,6 +98,9 @@ STUDIES: dict[str, Study] = {
     "paper_point": Study("seed-to-seed spread at the paper's calibrated point (full size), beside "
                          "the full `paper`-profile run of results/paper_full",
                          {"fast": {}}, "fast", ("paper",), 4),
+    "calibrated": Study("three seeds at full size at the paper's calibrated point under the study's default "
+                        "profile: the run cost and run-to-run spread the full study is planned from",
+                        {"default": {}}, "default", ("paper",), 3, profile=None),
     "full_heap": Study("feed stopped when the heap is full (full size)",
                        {"fed6000": {"full_heap_ratio": 0.0, "n_grains": 6000}, "full_stop": {}},
                        "fed6000", ("high",), 2),
@@ -117,19 +128,122 @@ def point_table(points: tuple[str, ...], seeds: int) -> pd.DataFrame:
     return out.sort_values("_order", kind="stable").drop(columns="_order").reset_index(drop=True)
 
 
-def run_study(name: str, out: Path, workers: int | None, seeds: int | None = None) -> None:
-    """Run (or resume) every group of one study in ``out/<study>/<group>/`` (``seeds`` per point)."""
+def run_study(name: str, out: Path, workers: int | None, seeds: int | None = None,
+              target_ci: float | None = None, min_seeds: int = MIN_SEEDS) -> int:
+    """Run (or resume) every group of one study in ``out/<study>/<group>/``.
+
+    Parameters
+    ----------
+    name
+        Key of :data:`STUDIES`.
+    out
+        Folder of the studies (``out/<study>/<group>/`` are driver folders).
+    workers
+        Runs at a time (``None``: one per core).
+    seeds
+        Seeds per point (default the study's); with ``target_ci`` the most to run.
+    target_ci
+        Sequential sampling, as issue 18 asks: run ``min_seeds`` seed pairs, then add
+        :data:`SEED_STEP` at a time until every paired difference's 95 % half width is at
+        most ``target_ci`` [deg] (:func:`enough`), or ``seeds`` are run.  ``None``: run
+        ``seeds`` at once.
+    min_seeds
+        Seed pairs before the first look (a t interval from fewer pairs rests on a poor
+        estimate of the spread, and an early lucky look would stop too soon).
+
+    Returns
+    -------
+    int
+        Seeds per point run (and finished or failed) when it stopped.
+    """
     study = STUDIES[name]
-    table = point_table(study.points, seeds or study.seeds)
-    for group, settings in study.groups.items():
-        folder = out / name / group
-        folder.mkdir(parents=True, exist_ok=True)
-        design = folder / "design.csv"
-        table.to_csv(design, index=False)
-        options = driver.RunOptions(profile="fast", workers=workers,
-                                    overrides={**study.base, **settings})
-        result = driver.run_design(design, folder, options, label=f"{name}/{group}")
-        print(driver.summary(result, f"{name}/{group}"), flush=True)
+    cap = seeds or study.seeds
+    full = point_table(study.points, cap)  # seed-major: its first 2 n rows are n seeds at each point
+    n = cap if target_ci is None else min(cap, min_seeds)
+    while True:
+        table = full.iloc[: n * len(study.points)]
+        for group, settings in study.groups.items():
+            folder = out / name / group
+            if _finished(folder, table["run_id"]):
+                continue  # never rewrite a group's design down to fewer rows than it holds
+            folder.mkdir(parents=True, exist_ok=True)
+            design = folder / "design.csv"
+            table.to_csv(design, index=False)
+            options = driver.RunOptions(profile=study.profile or contract.DEFAULT_PROFILE, workers=workers,
+                                        overrides={**study.base, **settings})
+            result = driver.run_design(design, folder, options, label=f"{name}/{group}")
+            print(driver.summary(result, f"{name}/{group}"), flush=True)
+        if target_ci is None or n >= cap:
+            return n
+        runs = collect(out)
+        runs = runs[(runs["study"] == name) & runs["run_id"].isin(table["run_id"])]
+        if enough(compare(runs), name, target_ci):
+            print(f"[{name}] every paired difference within +-{target_ci} deg (95 %) after {n} seeds "
+                  f"per point: stopped", flush=True)
+            return n
+        n = min(cap, n + SEED_STEP)
+
+
+def _finished(folder: Path, run_ids: pd.Series) -> bool:
+    """True when every run of ``run_ids`` has a result in ``folder`` (the driver checks it on a run)."""
+    return all((folder / rid / "result.json").exists() for rid in run_ids)
+
+
+def enough(table: pd.DataFrame, study: str, target_ci: float) -> bool:
+    """True when every non-reference group of ``study`` has, at every point, a paired
+    difference whose 95 % half width is at most ``target_ci`` [deg] (``compare``'s table)."""
+    sub = table[(table["study"] == study) & (table["group"] != STUDIES[study].reference)]
+    points = set(STUDIES[study].points)
+    return (not sub.empty and set(sub["point"]) == points
+            and bool((sub["diff_ci95_deg"] <= target_ci).all()))
+
+
+def choose_profile(table: pd.DataFrame, tolerance: float = TOLERANCE_DEG) -> dict[str, Any]:
+    """The study's default profile by issue 18's rule, from :func:`compare`'s table.
+
+    Rule: of the ``profile`` study's groups (named after profiles), the cheapest (least
+    median wall time summed over the points) whose mean paired difference to `paper` lies
+    within +-``tolerance`` [deg] at every point; if none but `paper` does, `fast` all the
+    same, its bias stated beside it (the full study at `paper` costs days per run).
+
+    Returns
+    -------
+    dict
+        ``profile`` (the choice), ``within`` (True when the choice passed the rule),
+        ``complete`` (every paired interval's half width at most ``tolerance``: the
+        comparison is decisive), ``differences`` (``{group: {point: [diff, ci95]}}`` [deg],
+        points with at least one seed pair; ci95 NaN with one).
+    """
+    study = STUDIES["profile"]
+    sub = table[table["study"] == "profile"]
+    others = sub[sub["group"] != study.reference]
+    others = others[np.isfinite(others["diff_deg"].astype(float))]  # points without pairs yet
+    diffs = {g: {r.point: [float(r.diff_deg), float(r.diff_ci95_deg)] for r in t.itertuples()}
+             for g, t in others.groupby("group", sort=False)}
+    cost = others.groupby("group")["wall_median_s"].sum().sort_values()
+    passing = [g for g in cost.index
+               if set(diffs[g]) == set(study.points)
+               and all(abs(d) <= tolerance for d, _ in diffs[g].values())]
+    choice = passing[0] if passing else "fast"
+    complete = bool(diffs) and all(set(d) == set(study.points) and all(ci <= tolerance for _, ci in d.values())
+                                   for d in diffs.values())
+    return {"profile": choice, "within": bool(passing), "complete": complete, "differences": diffs}
+
+
+def decision_text(table: pd.DataFrame) -> str:
+    """One paragraph: the profile :func:`choose_profile` picks, why, and how sure the comparison is."""
+    c = choose_profile(table)
+    if not c["differences"]:
+        return "No paired `fast`-against-`paper` difference yet: no profile chosen."
+    parts = [f"{d:+.2f} ± {ci:.2f}° at the {p} point" for p, (d, ci) in c["differences"].get(c["profile"], {}).items()]
+    head = (f"Study profile by issue 18's rule: **`{c['profile']}`**, "
+            + ("its mean paired difference to `paper` within ±1° at every point" if c["within"] else
+               "though no profile but `paper` is within ±1° at every point: its bias must be stated")
+            + (f" ({'; '.join(parts)}; 95 % intervals)." if parts else "."))
+    if not c["complete"]:
+        head += (" **Not decisive yet**: an interval is wider than ±1° or a point lacks pairs "
+                 "(`--target-ci 1` adds seed pairs until none is).")
+    return head
 
 
 def collect(out: Path) -> pd.DataFrame:
@@ -195,7 +309,43 @@ def modulus_trend(runs: pd.DataFrame) -> dict[str, float] | None:
             "p_value": float(fit.pvalues["log10_E"]), "resid_sd_deg": float(np.sqrt(fit.scale)), "n": int(len(m))}
 
 
-def markdown(table: pd.DataFrame, trend: dict[str, float] | None = None) -> str:
+RUN_COLUMNS: dict[str, str] = {
+    "run_id": "run", "profile": "profile", "angle_height_deg": "apex angle [deg]",
+    "angle_top5_deg": "top-5 angle [deg]", "angle_profile_deg": "flank angle [deg]",
+    "grains_on_chassis": "grains on chassis", "simulated_time_s": "simulated [s]", "steps": "steps",
+    "wall_time_s": "wall [s]", "cpu_time_s": "CPU [s]", "rolling_fix_cpu_s": "PLA pass CPU [s]",
+    "peak_memory_mb": "peak memory [MB]"}
+
+
+def run_rows(runs: pd.DataFrame, study: str) -> pd.DataFrame:
+    """One row per finished run of ``study``: :data:`RUN_COLUMNS` (units in the labels) that exist."""
+    sub = runs[(runs["study"] == study) & (runs["status"] == "ok")]
+    return sub[[c for c in RUN_COLUMNS if c in sub.columns]].reset_index(drop=True)
+
+
+def _run_lines(rows: pd.DataFrame) -> list[str]:
+    """``run_rows`` as Markdown, with the spread of each reading over the runs."""
+    heads = [RUN_COLUMNS[c] for c in rows.columns]
+    lines = ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
+    for _, r in rows.iterrows():
+        lines.append("| " + " | ".join(_cell(r[c]) for c in rows.columns) + " |")
+    lines.append("")
+    for c in ("angle_height_deg", "angle_top5_deg", "angle_profile_deg"):
+        if c in rows and rows[c].notna().sum() >= 2:
+            v = rows[c].astype(float)
+            lines.append(f"- {RUN_COLUMNS[c]}: mean {v.mean():.2f}, sd {v.std(ddof=1):.2f}, "
+                         f"range {v.min():.2f}–{v.max():.2f} over {v.notna().sum()} runs")
+    return lines + [""]
+
+
+def _cell(v: Any) -> str:
+    if isinstance(v, (float, np.floating)):
+        return "" if not np.isfinite(v) else f"{v:.2f}" if abs(v) < 1e4 else f"{v:.0f}"
+    return str(v)
+
+
+def markdown(table: pd.DataFrame, trend: dict[str, float] | None = None,
+             runs: pd.DataFrame | None = None) -> str:
     """The comparison as a Markdown table per study."""
     lines = ["# Fidelity of the `fast` profile", "",
              "Written by `benchmarks/fidelity.py` from the runs under this folder. Angle: Eq. (1) "
@@ -211,6 +361,8 @@ def markdown(table: pd.DataFrame, trend: dict[str, float] | None = None) -> str:
                          f"{r.profile_mean_deg:.2f} | {r.diff_deg:+.2f} | ±{r.diff_ci95_deg:.2f} | "
                          f"{r.wall_median_s:.0f} |")
         lines.append("")
+        if study == "calibrated" and runs is not None:
+            lines += ["Each run:", "", *_run_lines(run_rows(runs, "calibrated"))]
         if study == "modulus" and trend is not None:
             lines += [f"Trend over the plain moduli ({trend['n']} runs, one intercept per point): the angle "
                       f"changes by {trend['slope_deg_per_decade']:+.2f} ± {trend['se']:.2f} deg per decade of E "
@@ -238,6 +390,8 @@ def write_tables(out: Path) -> str | None:
     atomic_write(out / "fidelity_runs.csv", all_runs.to_csv(index=False))
     table = compare(all_runs)
     atomic_write(out / "fidelity.csv", table.to_csv(index=False))
-    text = markdown(table, modulus_trend(all_runs))
+    text = markdown(table, modulus_trend(all_runs), all_runs)
+    if "profile" in set(table["study"]):
+        text += "\n" + decision_text(table) + "\n"
     atomic_write(out / "fidelity.md", text)
     return text

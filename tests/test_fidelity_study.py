@@ -1,0 +1,176 @@
+"""The fidelity studies' paired comparison and sequential sampling (``analysis.study.fidelity``).
+
+Hand-computed intervals, a planted paired difference that must be found, and the
+sequential rule of issue 18 ("seed pairs added until each paired difference's 95 %
+interval has a half-width of at most 1 deg") run through the real driver with the
+test stand-in for the simulator (``tests/fake_repose.py``: its angle does not depend on
+the modulus, so `fast` and `paper` runs of one seed agree exactly).
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from analysis.study import driver, fidelity
+
+FAKE = Path(__file__).with_name("fake_repose.py")
+
+
+def runs_table(diff: np.ndarray, base: np.ndarray, point: str = "low") -> pd.DataFrame:
+    """``collect``-shaped rows of the profile study: `paper` at ``base``, `fast` at ``base + diff``."""
+    rows = []
+    for i, (b, d) in enumerate(zip(base, diff), start=1):
+        for group, angle in (("paper", b), ("fast", b + d)):
+            rows.append({"study": "profile", "group": group, "point": point, "run_id": f"{point}_s{i}",
+                         "status": "ok", "angle_height_deg": angle, "angle_profile_deg": angle - 5.0,
+                         "wall_time_s": 100.0})
+    return pd.DataFrame(rows)
+
+
+def test_planted_paired_difference_found_with_hand_computed_interval() -> None:
+    rng = np.random.default_rng(7)
+    diff = 2.0 + rng.normal(0.0, 0.8, 12)     # planted: fast reads 2 deg above paper
+    base = 30.0 + rng.normal(0.0, 1.5, 12)    # seed-to-seed spread shared by the pair
+    t = fidelity.compare(runs_table(diff, base))
+    fast = t[t["group"] == "fast"].iloc[0]
+    # by hand: mean of the pair differences, t(0.975, n - 1) s / sqrt(n)
+    assert fast["diff_deg"] == pytest.approx(diff.mean(), abs=1e-12)
+    half = stats.t.ppf(0.975, 11) * diff.std(ddof=1) / np.sqrt(12)
+    assert fast["diff_ci95_deg"] == pytest.approx(half, rel=1e-12)
+    assert fast["diff_deg"] - fast["diff_ci95_deg"] > 0.0  # the planted effect is found
+    ref = t[t["group"] == "paper"].iloc[0]
+    assert ref["diff_deg"] == 0.0 and ref["diff_ci95_deg"] == 0.0
+
+
+def test_null_difference_interval_contains_zero() -> None:
+    rng = np.random.default_rng(11)
+    t = fidelity.compare(runs_table(rng.normal(0.0, 0.8, 15), 30.0 + rng.normal(0.0, 1.5, 15)))
+    fast = t[t["group"] == "fast"].iloc[0]
+    assert abs(fast["diff_deg"]) < fast["diff_ci95_deg"]
+
+
+def test_enough_needs_every_point_within_the_target() -> None:
+    def table(ci_low: float, ci_high: float | None) -> pd.DataFrame:
+        rows = [{"study": "profile", "point": "low", "group": "fast", "diff_ci95_deg": ci_low},
+                {"study": "profile", "point": "low", "group": "paper", "diff_ci95_deg": 0.0}]
+        if ci_high is not None:
+            rows.append({"study": "profile", "point": "high", "group": "fast", "diff_ci95_deg": ci_high})
+        return pd.DataFrame(rows)
+
+    assert fidelity.enough(table(0.7, 0.99), "profile", 1.0)
+    assert not fidelity.enough(table(0.7, 1.01), "profile", 1.0)
+    assert not fidelity.enough(table(0.7, None), "profile", 1.0)           # a point without pairs
+    assert not fidelity.enough(table(float("nan"), 0.5), "profile", 1.0)   # one pair: no interval
+    assert not fidelity.enough(table(0.5, 0.5).iloc[0:0], "profile", 1.0)  # nothing finished
+
+
+@pytest.fixture
+def fake_sim(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv(driver.COMMAND_ENV, f"{sys.executable} {FAKE}")
+
+
+def finished(folder: Path) -> set[str]:
+    return {p.parent.name for p in folder.glob("*/result.json")}
+
+
+def test_sequential_study_stops_at_the_first_look_when_the_pairs_agree(tmp_path: Path, fake_sim) -> None:
+    n = fidelity.run_study("profile", tmp_path, workers=2, seeds=6, target_ci=1.0, min_seeds=2)
+    assert n == 2
+    for group in ("fast", "paper"):
+        assert finished(tmp_path / "profile" / group) == {"low_s1", "high_s1", "low_s2", "high_s2"}
+
+
+def test_sequential_study_adds_pairs_until_its_cap(tmp_path: Path, fake_sim,
+                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    looks = []
+    monkeypatch.setattr(fidelity, "enough", lambda table, study, target: looks.append(len(table)) or False)
+    n = fidelity.run_study("profile", tmp_path, workers=2, seeds=5, target_ci=1.0, min_seeds=2)
+    assert n == 5
+    assert len(looks) == 2  # at 2 and 4 seeds; at the cap (5) it stops without a look
+    want = {f"{p}_s{i}" for p in ("low", "high") for i in range(1, 6)}
+    for group in ("fast", "paper"):
+        assert finished(tmp_path / "profile" / group) == want
+        assert len(pd.read_csv(tmp_path / "profile" / group / "design.csv")) == 10
+
+
+def test_a_group_run_further_keeps_its_design(tmp_path: Path, fake_sim) -> None:
+    """A group already holding more seeds than a look needs is neither rerun nor cut back."""
+    fidelity.run_study("profile", tmp_path, workers=2, seeds=3)
+    before = {g: (tmp_path / "profile" / g / "responses.csv").read_text() for g in ("fast", "paper")}
+    assert fidelity.run_study("profile", tmp_path, workers=2, seeds=6, target_ci=1.0, min_seeds=2) == 2
+    for g, text in before.items():
+        assert (tmp_path / "profile" / g / "responses.csv").read_text() == text
+        assert len(pd.read_csv(tmp_path / "profile" / g / "design.csv")) == 6
+
+
+def test_design_prefix_is_the_smaller_design() -> None:
+    """Sequential sampling runs the first 2 n rows of the largest design: they must be n seeds per point."""
+    big, small = fidelity.point_table(("low", "high"), 25), fidelity.point_table(("low", "high"), 10)
+    pd.testing.assert_frame_equal(big.head(20).reset_index(drop=True), small.reset_index(drop=True))
+
+
+def decision_table(rows: list[tuple[str, str, float, float, float]]) -> pd.DataFrame:
+    """``compare``-shaped rows (group, point, diff, ci95, wall) of the profile study, `paper` added."""
+    out = [{"study": "profile", "group": g, "point": p, "diff_deg": d, "diff_ci95_deg": ci, "wall_median_s": w}
+           for g, p, d, ci, w in rows]
+    out += [{"study": "profile", "group": "paper", "point": p, "diff_deg": 0.0, "diff_ci95_deg": 0.0,
+             "wall_median_s": 1500.0} for p in ("low", "high")]
+    return pd.DataFrame(out)
+
+
+def test_choose_profile_takes_fast_when_it_is_within_a_degree() -> None:
+    c = fidelity.choose_profile(decision_table([("fast", "low", 0.4, 0.6, 90.0), ("fast", "high", -0.9, 0.7, 140.0)]))
+    assert (c["profile"], c["within"], c["complete"]) == ("fast", True, True)
+    assert c["differences"]["fast"]["high"] == [-0.9, 0.7]
+
+
+def test_choose_profile_takes_the_cheapest_passing_profile() -> None:
+    rows = [("fast", "low", 0.2, 0.6, 90.0), ("fast", "high", 1.5, 0.6, 140.0),   # fails at high
+            ("mid", "low", 0.1, 0.8, 300.0), ("mid", "high", 0.6, 0.9, 450.0),
+            ("stiff", "low", 0.0, 0.5, 700.0), ("stiff", "high", 0.2, 0.5, 900.0)]
+    c = fidelity.choose_profile(decision_table(rows))
+    assert (c["profile"], c["within"], c["complete"]) == ("mid", True, True)
+
+
+def test_choose_profile_falls_back_to_fast_with_its_bias_and_flags_wide_intervals() -> None:
+    c = fidelity.choose_profile(decision_table([("fast", "low", -1.2, 0.6, 90.0), ("fast", "high", 0.3, 0.6, 140.0)]))
+    assert (c["profile"], c["within"], c["complete"]) == ("fast", False, True)
+    assert "its bias must be stated" in fidelity.decision_text(
+        decision_table([("fast", "low", -1.2, 0.6, 90.0), ("fast", "high", 0.3, 0.6, 140.0)]))
+    c = fidelity.choose_profile(decision_table([("fast", "low", 0.2, 1.4, 90.0), ("fast", "high", 0.3, 0.6, 140.0)]))
+    assert (c["profile"], c["within"], c["complete"]) == ("fast", True, False)
+    one_point = decision_table([("fast", "low", 0.2, 0.5, 90.0)])
+    assert fidelity.choose_profile(one_point)["within"] is False  # a point without pairs passes nothing
+
+
+def test_default_profile_follows_the_committed_comparison() -> None:
+    """``params.DEFAULT_PROFILE`` is the rule's choice once results/profile_check is decisive; `paper` until then."""
+    from analysis import contract
+    from analysis.paths import RESULTS
+
+    path = RESULTS / "profile_check" / "fidelity.csv"
+    if not path.is_file():
+        pytest.skip("results/profile_check/fidelity.csv not committed")
+    c = fidelity.choose_profile(pd.read_csv(path))
+    assert contract.DEFAULT_PROFILE == (c["profile"] if c["complete"] else "paper"), c
+
+
+def test_calibrated_point_runs_the_default_profile_and_lists_each_run(tmp_path: Path, fake_sim) -> None:
+    from analysis import contract
+
+    fidelity.run_study("calibrated", tmp_path, workers=2)
+    rows = pd.read_csv(tmp_path / "calibrated" / "default" / "responses.csv")
+    assert len(rows) == 3 and set(rows["profile"]) == {contract.DEFAULT_PROFILE}
+    design = pd.read_csv(tmp_path / "calibrated" / "default" / "design.csv")
+    assert design[["mu_s_qq", "mu_s_qp", "mu_r_qq"]].drop_duplicates().values.tolist() == [[0.26, 0.38, 0.08]]
+    text = fidelity.write_tables(tmp_path)
+    table = text.split("Each run:")[1]
+    for rid in ("paper_s1", "paper_s2", "paper_s3"):
+        assert f"| {rid} |" in table
+    apex = rows["angle_height_deg"]
+    assert f"apex angle [deg]: mean {apex.mean():.2f}, sd {apex.std(ddof=1):.2f}" in table
