@@ -99,6 +99,18 @@ def test_oblique_impact_on_pla_takes_the_constant_torque_spin(profile: str, body
     assert res["contact_steps"] >= 10
 
 
+@pytest.mark.parametrize("body", ["sphere", "clump"])
+def test_oblique_impact_at_the_corner_where_a_new_contact_borrows_the_wrong_cap(body: str) -> None:
+    # mu_r,qq = 0.19, mu_r,qp = 0.03 (Table 2's extremes): a new facet contact starts with
+    # 1.5 x 0.19 from Ip2, 9.5 times its own cap.  With the PLA pass every step (the default)
+    # the spin loss is still the constant torque's (measured: sphere 1.00, clump 0.98; with a
+    # pass every second step 3.1 and 2.1: docs/speed.md), at 2,000 rad/s, `fast`.
+    res = check("impact", "--body", body, "--omega", "2000", "--mu-r", "0.03", "--mu-r-qq", "0.19",
+                profile="fast")
+    assert res["predicted_spin_loss"] < 2000.0
+    assert res["ratio"] == pytest.approx(1.0, abs=0.03), res
+
+
 @pytest.mark.parametrize("profile", ["fast", "paper"])
 def test_sphere_on_a_slope_holds_below_its_rolling_angle_and_rolls_above(profile: str) -> None:
     # tan(b_c) = mu_r R_arm / r.  At 0.9 b_c the cap holds the sphere: over 0.3 s it moves only

@@ -6,7 +6,7 @@ Usage (module form of yade; prints one JSON object)::
     /usr/bin/python3 yade_scripts/contact_checks.py tilt   --angle-deg B [--mu M]
     /usr/bin/python3 yade_scripts/contact_checks.py roll   [--mu-r MR] [--v0 V]
     /usr/bin/python3 yade_scripts/contact_checks.py spin   [--body sphere|clump] [--mu-r MR] [--omega W]
-    /usr/bin/python3 yade_scripts/contact_checks.py impact [--body sphere|clump] [--mu-r MR] [--v V] [--omega W]
+    /usr/bin/python3 yade_scripts/contact_checks.py impact [--body sphere|clump] [--mu-r MR] [--v V] [--omega W] [--mu-r-qq G] [--fix-period N]
     /usr/bin/python3 yade_scripts/contact_checks.py slope  --ratio X [--mu-r MR]
     /usr/bin/python3 yade_scripts/contact_checks.py first  [--mu-r-qq A] [--mu-r-qp B]
     /usr/bin/python3 yade_scripts/contact_checks.py pairs
@@ -254,7 +254,7 @@ def spin(body: str, mu_r: float, omega0: float, profile: str = "paper") -> dict:
 
 
 def impact(body: str, mu_r: float, v: float, omega0: float, profile: str = "paper",
-           angle_deg: float = 45.0, target: str = "pla") -> dict:
+           angle_deg: float = 45.0, target: str = "pla", **settings: float) -> dict:
     """An oblique impact on a plane at speed ``v`` [m/s], ``angle_deg`` from the normal, spin ``omega0``.
 
     Sliding friction 0 and no gravity, so the spin changes only by the rolling moment
@@ -264,12 +264,13 @@ def impact(body: str, mu_r: float, v: float, omega0: float, profile: str = "pape
     instant takes mu_r R_arm J_n / I off it, J_n the normal impulse, as long as the
     spin does not reach 0.  ``target="quinoa"``: the plane is of quinoa (a
     quinoa-quinoa contact, which the Python correction of PLA contacts does not touch).
+    ``settings``: other inputs of the model (e.g. ``mu_r_qq``, ``rolling_fix_period``).
     """
     out = {"check": "impact", "body": body, "target": target, "profile": profile, "mu_r": mu_r, "v": v,
            "omega0": omega0}
     for name, mr in (("geometry", 0.0), ("rolling", mu_r)):
         key = "qp" if target == "pla" else "qq"
-        m = model(profile, **{f"mu_s_{key}": 0.0, f"mu_r_{key}": mr})
+        m = model(profile, **{**settings, f"mu_s_{key}": 0.0, f"mu_r_{key}": mr})
         plane = big_plane(m, half=0.2)
         if target == "quinoa":
             O.bodies[plane].material = O.materials[m.quinoa]
@@ -407,6 +408,8 @@ def main(argv: list[str] | None = None) -> int:
         if name == "impact":
             c.add_argument("--v", type=float, default=1.0, help="impact speed [m/s]")
             c.add_argument("--target", choices=["pla", "quinoa"], default="pla")
+            c.add_argument("--mu-r-qq", type=float, help="rolling friction quinoa-quinoa (default Table 2's middle)")
+            c.add_argument("--fix-period", type=int, default=1, help="steps between PLA passes (default 1)")
     sl = sub.add_parser("slope", help="sphere on a slope below / above its rolling angle")
     sl.add_argument("--ratio", type=float, required=True, help="tan(slope) / (mu_r R_arm / r)")
     sl.add_argument("--mu-r", type=float, default=0.11)
@@ -426,7 +429,8 @@ def main(argv: list[str] | None = None) -> int:
     elif a.check == "spin":
         res = spin(a.body, a.mu_r, a.omega, a.profile)
     elif a.check == "impact":
-        res = impact(a.body, a.mu_r, a.v, a.omega, a.profile, target=a.target)
+        extra = {"rolling_fix_period": a.fix_period} | ({"mu_r_qq": a.mu_r_qq} if a.mu_r_qq is not None else {})
+        res = impact(a.body, a.mu_r, a.v, a.omega, a.profile, target=a.target, **extra)
     elif a.check == "slope":
         res = slope(a.ratio, a.mu_r, profile=a.profile)
     elif a.check == "first":
