@@ -25,10 +25,10 @@ def runs_table(diff: np.ndarray, base: np.ndarray, point: str = "low") -> pd.Dat
     """``collect``-shaped rows of the profile study: `paper` at ``base``, `fast` at ``base + diff``."""
     rows = []
     for i, (b, d) in enumerate(zip(base, diff), start=1):
-        for group, angle in (("paper", b), ("fast", b + d)):
+        for group, angle, top5 in (("paper", b, b - 1.0), ("fast", b + d, b - 1.0 + d / 2)):
             rows.append({"study": "profile", "group": group, "point": point, "run_id": f"{point}_s{i}",
-                         "status": "ok", "angle_height_deg": angle, "angle_profile_deg": angle - 5.0,
-                         "wall_time_s": 100.0})
+                         "status": "ok", "angle_height_deg": angle, "angle_top5_deg": top5,
+                         "angle_profile_deg": angle - 5.0, "wall_time_s": 100.0})
     return pd.DataFrame(rows)
 
 
@@ -43,6 +43,10 @@ def test_planted_paired_difference_found_with_hand_computed_interval() -> None:
     half = stats.t.ppf(0.975, 11) * diff.std(ddof=1) / np.sqrt(12)
     assert fast["diff_ci95_deg"] == pytest.approx(half, rel=1e-12)
     assert fast["diff_deg"] - fast["diff_ci95_deg"] > 0.0  # the planted effect is found
+    # the other readings are paired alike: top-5 planted at half the apex's difference
+    assert fast["diff_top5_deg"] == pytest.approx(diff.mean() / 2, abs=1e-12)
+    assert fast["diff_top5_ci95_deg"] == pytest.approx(half / 2, rel=1e-12)
+    assert fast["diff_profile_deg"] == pytest.approx(diff.mean(), abs=1e-12)
     ref = t[t["group"] == "paper"].iloc[0]
     assert ref["diff_deg"] == 0.0 and ref["diff_ci95_deg"] == 0.0
 

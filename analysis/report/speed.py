@@ -132,6 +132,11 @@ def study_profile_section(results: Path) -> list[str]:
         "difference to `paper` [°]": [fmt(v, "+.2f") for v in table["diff_deg"]],
         "95 % CI ± [°]": [fmt(v, ".2f") for v in table["diff_ci95_deg"]],
         "wall median [s]": [fmt(v, ".0f") for v in table["wall_median_s"]]})
+    for key, label in (("diff_top5", "top-5"), ("diff_profile", "flank")):  # the other two readings
+        if f"{key}_deg" in table:
+            rows[f"{label} difference [°]"] = [
+                "–" if num(d) is None else f"{d:+.2f}" + ("" if num(h) is None else f" ± {h:.2f}")
+                for d, h in zip(table[f"{key}_deg"], table[f"{key}_ci95_deg"])]
     choice = fidelity.choose_profile(table)
     default = contract.DEFAULT_PROFILE
     if choice["complete"]:
@@ -140,7 +145,8 @@ def study_profile_section(results: Path) -> list[str]:
     else:
         agree = f"`DEFAULT_PROFILE` stays `{default}` until the comparison is decisive."
     return [f"Study profile (`profile_check/fidelity.csv`, `{command}`): the same seeds in both profiles at the "
-            "design's low and high points, reduced heap; apex angle (Eq. 1).", "", md_table(rows), "",
+            "design's low and high points, reduced heap; apex angle (Eq. 1), and the paired differences "
+            "of the other two readings with their 95 % half widths.", "", md_table(rows), "",
             fidelity.decision_text(table) + " " + agree]
 
 

@@ -267,25 +267,33 @@ def compare(runs: pd.DataFrame) -> pd.DataFrame:
     Columns: ``study``, ``point``, ``group``, ``n``, ``angle_mean_deg``, ``angle_sd_deg``
     [deg, Eq. 1], ``profile_mean_deg`` [deg, fitted flanks], ``wall_median_s`` [s],
     ``diff_deg`` (group minus reference, mean of the seed pairs), ``diff_ci95_deg``
-    (half width of its 95 % interval; NaN with fewer than two pairs).
+    (half width of its 95 % interval; NaN with fewer than two pairs); the same for the
+    other two readings: ``diff_top5_deg``, ``diff_top5_ci95_deg`` (median of the five
+    highest tops), ``diff_profile_deg``, ``diff_profile_ci95_deg`` (flank fit).
     """
     ok = runs[runs["status"] == "ok"].copy()
-    ok["seed_key"] = ok["run_id"]
     out = []
     for (study, point), sub in ok.groupby(["study", "point"], sort=False):
-        ref = sub[sub["group"] == STUDIES[study].reference].set_index("seed_key")["angle_height_deg"]
+        ref = sub[sub["group"] == STUDIES[study].reference].set_index("run_id")
         for group, g in sub.groupby("group", sort=False):
-            a = g.set_index("seed_key")["angle_height_deg"]
-            pairs = (a - ref).dropna()
-            half = (stats.t.ppf(0.975, len(pairs) - 1) * pairs.std(ddof=1) / np.sqrt(len(pairs))
-                    if len(pairs) >= 2 else float("nan"))
-            out.append({"study": study, "point": point, "group": group, "n": len(g),
-                        "angle_mean_deg": a.mean(), "angle_sd_deg": a.std(ddof=1),
-                        "profile_mean_deg": g["angle_profile_deg"].mean(),
-                        "wall_median_s": g["wall_time_s"].median(),
-                        "diff_deg": pairs.mean() if len(pairs) else float("nan"),
-                        "diff_ci95_deg": half})
+            g = g.set_index("run_id")
+            row = {"study": study, "point": point, "group": group, "n": len(g),
+                   "angle_mean_deg": g["angle_height_deg"].mean(), "angle_sd_deg": g["angle_height_deg"].std(ddof=1),
+                   "profile_mean_deg": g["angle_profile_deg"].mean(), "wall_median_s": g["wall_time_s"].median()}
+            for reading, key in (("angle_height_deg", "diff"), ("angle_top5_deg", "diff_top5"),
+                                 ("angle_profile_deg", "diff_profile")):
+                if reading in g and reading in ref:
+                    row[f"{key}_deg"], row[f"{key}_ci95_deg"] = _paired(g[reading], ref[reading])
+            out.append(row)
     return pd.DataFrame(out)
+
+
+def _paired(a: pd.Series, ref: pd.Series) -> tuple[float, float]:
+    """Mean of the seed-paired differences ``a - ref`` and its 95 % half width (t; NaN below 2 pairs)."""
+    pairs = (a - ref).dropna()
+    half = (stats.t.ppf(0.975, len(pairs) - 1) * pairs.std(ddof=1) / np.sqrt(len(pairs))
+            if len(pairs) >= 2 else float("nan"))
+    return (pairs.mean() if len(pairs) else float("nan")), half
 
 
 def modulus_trend(runs: pd.DataFrame) -> dict[str, float] | None:
