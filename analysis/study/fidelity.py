@@ -235,7 +235,8 @@ def decision_text(table: pd.DataFrame) -> str:
     c = choose_profile(table)
     if not c["differences"]:
         return "No paired `fast`-against-`paper` difference yet: no profile chosen."
-    parts = [f"{d:+.2f} ± {ci:.2f}° at the {p} point" for p, (d, ci) in c["differences"].get(c["profile"], {}).items()]
+    parts = [f"{d:+.2f}" + (f" ± {ci:.2f}°" if np.isfinite(ci) else "° (one pair)") + f" at the {p} point"
+             for p, (d, ci) in c["differences"].get(c["profile"], {}).items()]
     head = (f"Study profile by issue 18's rule: **`{c['profile']}`**, "
             + ("its mean paired difference to `paper` within ±1° at every point" if c["within"] else
                "though no profile but `paper` is within ±1° at every point: its bias must be stated")
