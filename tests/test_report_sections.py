@@ -406,3 +406,39 @@ def test_study_profile_verdict_and_default(tmp_path: Path) -> None:
     assert "+0.40 ± 0.60° at the low point; -0.70 ± 0.80° at the high point" in text
     assert f"`DEFAULT_PROFILE` is `{contract.DEFAULT_PROFILE}`" in text
     assert ("as the rule says" in text) == (contract.DEFAULT_PROFILE == "fast")
+
+
+def write_run(folder: Path, trace: list[tuple], final: tuple[float, float], wall: float,
+              status: str = "ok", stop: str = "rest") -> None:
+    """A run folder: trace rows (wall_s, ke_norm, apex, top5; None before feeding stops) and its result."""
+    folder.mkdir(parents=True)
+    pd.DataFrame([{"t_s": i * 0.02, "wall_s": w, "ke_norm": ke, "angle_height_deg": a, "angle_top5_deg": t5}
+                  for i, (w, ke, a, t5) in enumerate(trace)]).to_csv(folder / "trace.csv", index=False)
+    write_json(folder / "result.json", {"status": status, "stop_reason": stop, "angle_height_deg": final[0],
+                                        "angle_top5_deg": final[1], "wall_time_s": wall})
+
+
+def test_settling_finds_a_planted_late_move_and_its_saving(tmp_path: Path) -> None:
+    from analysis.report.settling import settling_section, settling_table
+
+    g = tmp_path / "profile_check" / "profile" / "fast"
+    # moves: the apex is 2 deg high while KE is 5e-3 and 0.5 deg at 5e-4, final 30; top-5 moves by half
+    write_run(g / "low_s1", [(10.0, 1e-5, None, None), (50.0, 5e-3, 32.0, 29.0), (70.0, 5e-4, 30.5, 28.25),
+                             (90.0, 5e-5, 30.0, 28.0)], (30.0, 28.0), 100.0)
+    # null: nothing moves after feeding
+    write_run(g / "low_s2", [(40.0, 2e-3, 25.0, 24.0), (80.0, 9e-5, 25.0, 24.0)], (25.0, 24.0), 80.0)
+    write_run(g / "low_s3", [(40.0, 2e-3, 99.0, 99.0)], (20.0, 20.0), 80.0, status="failed")
+    write_run(g / "low_s4", [(40.0, 2e-3, 99.0, 99.0)], (20.0, 20.0), 80.0, stop="max_time")
+    t = settling_table({"fast": sorted(p for p in g.iterdir())}).set_index("stop")
+    assert t.loc[1e-2, "runs"] == 2  # the failed run and the one that never came to rest left out
+    assert t.loc[1e-2, "apex_max_abs_deg"] == pytest.approx(2.0)          # first row under 1e-2: 32 - 30
+    assert t.loc[1e-2, "apex_mean_deg"] == pytest.approx((2.0 + 0.0) / 2)
+    assert t.loc[1e-2, "top5_max_abs_deg"] == pytest.approx(1.0)
+    assert t.loc[1e-2, "wall_saved_median"] == pytest.approx((0.5 + 0.5) / 2)  # 1 - 50/100, 1 - 40/80
+    assert t.loc[1e-3, "apex_max_abs_deg"] == pytest.approx(0.5)           # row at 5e-4: 30.5 - 30
+    assert t.loc[1e-3, "apex_mean_deg"] == pytest.approx(0.25)              # run 2: its 9e-5 row, no change
+    assert t.loc[3e-4, "apex_max_abs_deg"] == pytest.approx(0.0)           # 5e-5 row: the final reading
+    assert t.loc[3e-4, "wall_saved_min"] == pytest.approx(0.0)             # 1 - 80/80
+    text = "\n".join(settling_section(tmp_path))
+    assert "| `profile_check/profile/fast` | 0.01 | 2 | 2.00 | +1.00 | 1.00 | 50% (50%) |" in text
+    assert settling_section(tmp_path / "empty") == ["Settling: no finished run with the readings in its trace yet."]

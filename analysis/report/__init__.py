@@ -30,7 +30,7 @@ run's ``result.json`` where recorded, "not recorded" otherwise; :mod:`analysis.r
 
 Modules: ``markdown`` (the toolkit), ``files`` (the study's files), and one per
 section: ``differences``, ``decisions``, ``screening``, ``steepest``, ``bbd``, ``verify``,
-``costs``, ``speed``, ``calibration``, ``model_error``, ``provenance``. The paper's
+``costs``, ``speed`` (with ``settling``), ``calibration``, ``model_error``, ``provenance``. The paper's
 reference values are :data:`analysis.contract.PAPER`. The report imports no benchmark:
 what it needs of one lives in the package (e.g. :mod:`analysis.study.fidelity`).
 """

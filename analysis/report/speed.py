@@ -8,6 +8,7 @@ import pandas as pd
 
 from analysis import contract
 from analysis.report.markdown import fmt, interval, md_table, not_run, num, shown_path, sig
+from analysis.report.settling import settling_section
 from analysis.study import fidelity
 
 __all__ = ["PROFILE_FIGURES", "PROFILE_RATIOS", "fidelity_studies", "fidelity_section", "profiles_section",
@@ -218,9 +219,10 @@ def profiles_section(results: Path) -> list[str]:
 
 
 def speed_section(results: Path) -> list[str]:
-    """Section "Speed": the study's profile, the fidelity tables and the cost per run.
+    """Section "Speed": the study's profile, settling, the fidelity tables and the cost per run.
 
-    See :func:`study_profile_section`, :func:`fidelity_section` and :func:`profiles_section`.
+    See :func:`study_profile_section`, :func:`analysis.report.settling.settling_section`,
+    :func:`fidelity_section` and :func:`profiles_section`.
 
     Parameters
     ----------
@@ -232,4 +234,5 @@ def speed_section(results: Path) -> list[str]:
     list of str
         Markdown lines.
     """
-    return [*study_profile_section(results), "", *fidelity_section(results), "", *profiles_section(results)]
+    return [*study_profile_section(results), "", *settling_section(results), "", *fidelity_section(results), "",
+            *profiles_section(results)]
