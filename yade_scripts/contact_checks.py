@@ -49,7 +49,7 @@ def big_plane(m: Q.Model, z: float = 0.0, half: float = 0.05) -> int:
 
 
 def _engines(m: Q.Model, facets: list[int], extra: list | None = None):
-    """Install the study's engines (``extra`` before the integrator) with the PLA pass on ``facets``.
+    """Install the study's engines (``extra`` after the integrator) with the PLA pass on ``facets``.
 
     Returns the integrator (``NewtonIntegrator``), whose gravity some scenes tilt.
     """
