@@ -10,13 +10,12 @@ moves then decides whether a looser stop could save that time.
 """
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import pandas as pd
 
+from analysis.report.files import load_file
 from analysis.report.markdown import md_table
-from analysis.tables import read_utf8
 
 __all__ = ["SETTLING_FOLDERS", "STOPS", "settling_table", "settling_section"]
 
@@ -27,14 +26,10 @@ STOPS: tuple[float, ...] = (1e-2, 3e-3, 1e-3, 3e-4)  # looser stops tried [kinet
 
 def _run(folder: Path) -> tuple[pd.DataFrame, dict] | None:
     """The trace and result of a finished run that stopped at rest, ``None`` otherwise."""
-    res, trace = folder / "result.json", folder / "trace.csv"
-    if not (res.is_file() and trace.is_file()):
+    r, t = load_file(folder / "result.json"), load_file(folder / "trace.csv")
+    if r is None or t is None or "angle_height_deg" not in t:
         return None
-    r = json.loads(read_utf8(res))
     if r.get("status") != "ok" or r.get("stop_reason") != "rest" or r.get("angle_height_deg") is None:
-        return None
-    t = pd.read_csv(trace)
-    if "angle_height_deg" not in t:
         return None
     return t[t["angle_height_deg"].notna()], r
 

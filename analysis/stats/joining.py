@@ -72,8 +72,6 @@ def _read_raw(
             raise InputError(f"--{role} {path}: no such file")
         try:
             raw = pd.read_csv(io.StringIO(read_utf8(path)), dtype=str, keep_default_na=False)
-        except FileNotFoundError as exc:
-            raise InputError(f"--{role} {path}: no such file") from exc
         except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
             raise InputError(f"--{role} {path}: cannot read as CSV ({exc})") from exc
         raw.columns = [c.strip() for c in raw.columns]
