@@ -85,7 +85,7 @@ def finished(folder: Path) -> set[str]:
 def test_sequential_study_stops_at_the_first_look_when_the_pairs_agree(tmp_path: Path, fake_sim) -> None:
     n = fidelity.run_study("profile", tmp_path, workers=2, seeds=6, target_ci=1.0, min_seeds=2)
     assert n == 2
-    for group in ("fast", "paper"):
+    for group in ("fast", "mid", "paper"):
         assert finished(tmp_path / "profile" / group) == {"low_s1", "high_s1", "low_s2", "high_s2"}
 
 
@@ -97,7 +97,7 @@ def test_sequential_study_adds_pairs_until_its_cap(tmp_path: Path, fake_sim,
     assert n == 5
     assert len(looks) == 2  # at 2 and 4 seeds; at the cap (5) it stops without a look
     want = {f"{p}_s{i}" for p in ("low", "high") for i in range(1, 6)}
-    for group in ("fast", "paper"):
+    for group in ("fast", "mid", "paper"):
         assert finished(tmp_path / "profile" / group) == want
         assert len(pd.read_csv(tmp_path / "profile" / group / "design.csv")) == 10
 
@@ -125,6 +125,18 @@ def decision_table(rows: list[tuple[str, str, float, float, float]]) -> pd.DataF
     out += [{"study": "profile", "group": "paper", "point": p, "diff_deg": 0.0, "diff_ci95_deg": 0.0,
              "wall_median_s": 1500.0} for p in ("low", "high")]
     return pd.DataFrame(out)
+
+
+def test_profile_study_groups_are_the_profiles_they_are_named_after() -> None:
+    """choose_profile returns a group name as DEFAULT_PROFILE: each group must run that profile's physics."""
+    from analysis import contract
+
+    study = fidelity.STUDIES["profile"]
+    base = contract.PROFILES[study.profile]
+    for group, settings in study.groups.items():
+        ran = base | study.base | settings
+        want = contract.PROFILES[group] | study.base
+        assert {k: ran[k] for k in want} == want, group
 
 
 def test_choose_profile_takes_fast_when_it_is_within_a_degree() -> None:

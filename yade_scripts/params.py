@@ -168,7 +168,15 @@ _FAST: dict[str, Any] = _PAPER | {
     "young_pla": 12e6,
 }
 
-PROFILES: dict[str, dict[str, Any]] = {"paper": _PAPER, "fast": _FAST, "tiny": _TINY}
+# `mid`: between the two, E = 20 / 120 MPa (shear modulus ~8 MPa, near the ~10 MPa below
+# which a softened modulus is reported to move the angle of repose; Lommen et al. 2014),
+# a step sqrt(10) = 3.2 times `fast`'s.  Issue 18's comparison measures it beside `fast`.
+_MID: dict[str, Any] = _PAPER | {
+    "young_quinoa": 20e6,
+    "young_pla": 120e6,
+}
+
+PROFILES: dict[str, dict[str, Any]] = {"paper": _PAPER, "fast": _FAST, "mid": _MID, "tiny": _TINY}
 
 # The reduced heap of the fidelity and model-error comparisons, set over any profile: the
 # `tiny` geometry (20 mm chassis 10 mm under the outlet, 24 mm funnel top), 600 grains.

@@ -9,7 +9,7 @@ runs the same parameter points with the same seeds (paired: a difference between
 groups is not seed noise of one of them):
 
 * ``profile`` (issue 18, the rolling model of EDEM's standard rolling friction): the
-  `fast` profile against the `paper` profile, paired by seed, at the design's low and
+  `fast` and `mid` profiles against the `paper` profile, paired by seed, at the design's low and
   high points on the reduced heap, up to 25 seeds (``--seeds`` to change), with
   ``--target-ci 1`` until each paired difference is known to +-1 deg (95 %): the
   comparison that sets ``params.DEFAULT_PROFILE``.  Written to its own folder
@@ -85,8 +85,10 @@ def modulus(e_quinoa: float) -> dict[str, float]:
 
 
 STUDIES: dict[str, Study] = {
-    "profile": Study("`fast` against `paper` (reduced heap), paired by seed",
-                     {"fast": {}, "paper": modulus(390e6)}, "paper", ("low", "high"), 25, base=REDUCED),
+    # Group names are profile names (choose_profile picks one); the settings over `fast` are that profile's moduli.
+    "profile": Study("`fast` and `mid` against `paper` (reduced heap), paired by seed",
+                     {"fast": {}, "paper": modulus(390e6),
+                      "mid": {"young_quinoa": 20e6, "young_pla": 120e6}}, "paper", ("low", "high"), 25, base=REDUCED),
     "modulus": Study("Young's modulus (reduced heap, 0.20 T_R)",
                      {f"E{int(e / 1e6)}MPa": modulus(e) for e in (2e6, 5e6, 20e6, 100e6, 390e6)},
                      "E390MPa", ("low", "high"), 4,
