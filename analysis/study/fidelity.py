@@ -87,8 +87,8 @@ def modulus(e_quinoa: float) -> dict[str, float]:
 STUDIES: dict[str, Study] = {
     # Group names are profile names (choose_profile picks one); the settings over `fast` are that profile's moduli.
     "profile": Study("`fast` and `mid` against `paper` (reduced heap), paired by seed",
-                     {"fast": {}, "paper": modulus(390e6),
-                      "mid": {"young_quinoa": 20e6, "young_pla": 120e6}}, "paper", ("low", "high"), 25, base=REDUCED),
+                     {"fast": {}, "mid": {"young_quinoa": 20e6, "young_pla": 120e6},
+                      "paper": modulus(390e6)}, "paper", ("low", "high"), 25, base=REDUCED),
     "modulus": Study("Young's modulus (reduced heap, 0.20 T_R)",
                      {f"E{int(e / 1e6)}MPa": modulus(e) for e in (2e6, 5e6, 20e6, 100e6, 390e6)},
                      "E390MPa", ("low", "high"), 4,
