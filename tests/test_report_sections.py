@@ -408,6 +408,42 @@ def test_study_profile_verdict_and_default(tmp_path: Path) -> None:
     assert ("as the rule says" in text) == (contract.DEFAULT_PROFILE == "fast")
 
 
+def test_profile_bias_is_stated_at_the_top_of_the_report(tmp_path: Path) -> None:
+    """A planted `fast` bias outside +-1 deg is stated, with its intervals; within, it says so; `paper` has none."""
+    from analysis import contract
+    from analysis.report.differences import profile_bias
+
+    assert profile_bias(tmp_path, "fast") is None  # no comparison yet
+    rows = [("profile", p, g, 12, 20.0, 1.0, 8.0, w, d, ci)
+            for p, g, w, d, ci in (("low", "paper", 1500.0, 0.0, 0.0), ("low", "fast", 90.0, -2.5, 0.8),
+                                   ("high", "paper", 2100.0, 0.0, 0.0), ("high", "fast", 140.0, -0.6, 0.9),
+                                   ("low", "mid", 300.0, -0.4, 0.9), ("high", "mid", 450.0, 0.3, 1.4))]
+    (tmp_path / "profile_check").mkdir()
+    pd.DataFrame(rows, columns=FIDELITY_COLUMNS).to_csv(tmp_path / "profile_check" / "fidelity.csv", index=False)
+    fast = profile_bias(tmp_path, "fast")
+    assert "-2.50 ± 0.80° at the design's low point; -0.60 ± 0.90° at the design's high point" in fast
+    assert "carry that bias" in fast and "not decisive yet" in fast  # mid's high interval is 1.4 wide
+    assert "within ±1°" in profile_bias(tmp_path, "mid")
+    assert profile_bias(tmp_path, "paper") is None
+    assert profile_bias(tmp_path, "tiny") is None  # not compared
+    top = report.build_report(tmp_path).split("## Decisions")[0]
+    assert ("**Profile bias**" in top) == (contract.DEFAULT_PROFILE in ("fast", "mid")), top
+
+
+def test_calibrated_point_angle_comes_from_the_committed_runs(tmp_path: Path) -> None:
+    """The full-size angle at the paper's point is the mean of the finished runs (a failed one left out)."""
+    from analysis.report.differences import calibrated_point_angle
+
+    assert calibrated_point_angle(tmp_path) is None
+    (tmp_path / "calibrated_point").mkdir()
+    pd.DataFrame([{"study": "calibrated", "run_id": f"paper_s{i}", "profile": "fast", "status": st,
+                   "angle_height_deg": a} for i, (st, a) in enumerate((("ok", 26.0), ("ok", 27.5),
+                                                                      ("failed", 99.0), ("ok", 26.9)))]).to_csv(
+        tmp_path / "calibrated_point" / "fidelity_runs.csv", index=False)
+    text = calibrated_point_angle(tmp_path)
+    assert "3 full-size YADE heaps (`fast`" in text and "measured 26.80° against the paper's 28.32°" in text
+
+
 def write_run(folder: Path, trace: list[tuple], final: tuple[float, float], wall: float,
               status: str = "ok", stop: str = "rest") -> None:
     """A run folder: trace rows (wall_s, ke_norm, apex, top5; None before feeding stops) and its result."""

@@ -79,7 +79,7 @@ def build_report(results: Path) -> str:
              "Runs made before issue 18 (the rolling model before it) have no apex reading: their Eq. (1) angle "
              "is the median of the five highest grain tops.", "",
              "## Where this study differs from the paper", "",
-             *[f"- {t}" for t in differences(study, factors)], "",
+             *[f"- {t}" for t in differences(study, factors, results)], "",
              "## Decisions", "", *decisions_section(study), "",
              "## 1. Plackett–Burman screening", "", *pb_section(study["pb"], factors, results), "",
              "## 2. Steepest ascent", "", *steepest_section(study["steepest"], results), "",

@@ -2,14 +2,17 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from analysis import contract
 from analysis.contract import PAPER
 from analysis.report.verify import calibrated_table
+from analysis.study import fidelity
 
-__all__ = ["run_params", "eff_symbols", "differences"]
+__all__ = ["run_params", "eff_symbols", "profile_bias", "calibrated_point_angle", "differences"]
 
 
 def run_params(study: dict) -> dict | None:
@@ -29,10 +32,49 @@ def eff_symbols(scr: dict) -> list[str]:
     return [x for x in scr["effects"] if x in PAPER["effect"]]
 
 
-def differences(study: dict, factors: pd.DataFrame) -> list[str]:
+def profile_bias(results: Path, profile: str) -> str | None:
+    """The measured bias of ``profile`` against `paper` (``profile_check/fidelity.csv``) as a sentence.
+
+    ``None`` when ``profile`` is `paper` or the comparison has no pair for it.
+    """
+    path = results / "profile_check" / "fidelity.csv"
+    if profile == "paper" or not path.is_file():
+        return None
+    choice = fidelity.choose_profile(pd.read_csv(path))
+    diffs = choice["differences"].get(profile)
+    if not diffs:
+        return None
+    parts = [f"{d:+.2f}" + (f" ± {ci:.2f}°" if np.isfinite(ci) else "° (one pair)") + f" at the design's {p} point"
+             for p, (d, ci) in diffs.items()]
+    within = all(abs(d) <= fidelity.TOLERANCE_DEG for d, _ in diffs.values())
+    return (f"**Profile bias**: the `{profile}` profile's apex angle differs from the paper's moduli by "
+            + "; ".join(parts) + " (paired seeds, reduced heap, 95 % intervals, `profile_check/fidelity.md`"
+            + ("" if choice["complete"] else "; not decisive yet") + "). "
+            + ("That is within ±1°." if within else
+               "Angles, and the calibrated values that hit the target, carry that bias."))
+
+
+def calibrated_point_angle(results: Path) -> str | None:
+    """Mean apex angle of the committed full-size runs at the paper's calibrated point, as a phrase."""
+    path = results / "calibrated_point" / "fidelity_runs.csv"
+    if not path.is_file():
+        return None
+    runs = fidelity.run_rows(pd.read_csv(path), "calibrated")
+    if runs.empty:
+        return None
+    profiles = ", ".join(f"`{p}`" for p in sorted(set(runs["profile"])))
+    return (f"at the paper's point {len(runs)} full-size YADE heaps ({profiles}, `calibrated_point/`) measured "
+            f"{runs['angle_height_deg'].mean():.2f}° against the paper's "
+            f"{np.mean(PAPER['verification']):.2f}°")
+
+
+def differences(study: dict, factors: pd.DataFrame, results: Path) -> list[str]:
     """Plain statements of where this study's results differ from the paper's and what it means."""
     out = []
     res = run_params(study)
+    bias = profile_bias(results, res["params"]["profile"] if res is not None else contract.DEFAULT_PROFILE)
+    if bias is not None:
+        out.append(bias)
     if res is not None:
         p = res["params"]
         if "fake" in str(res.get("yade_version", "")):
@@ -87,10 +129,10 @@ def differences(study: dict, factors: pd.DataFrame) -> list[str]:
         if below:
             out.append(f"As in the paper, the calibrated {', '.join(below)} lie below the measured coefficients: "
                        "calibrated values are effective parameters of this model (six-sphere grains, YADE's "
-                       "elastic–plastic rolling resistance instead of EDEM's constant torque, Hertz–Mindlin "
-                       "without EDEM's damping formula) that make the simulated heap match the measured angle; "
-                       "they are not material properties, and they do not transfer between codes (at the paper's "
-                       "point a full-size YADE heap measured about 25° against the paper's 28.3°).")
+                       "rolling spring standing in for EDEM's constant torque, Hertz–Mindlin without EDEM's "
+                       "damping formula) that make the simulated heap match the measured angle; they are not "
+                       "material properties, and they do not transfer between codes"
+                       + (f" ({point})." if (point := calibrated_point_angle(results)) else "."))
     v = study["verify"]["analysis"]
     if v is not None:
         verdict = ("differs significantly from" if v["significant"] else "does not differ significantly from")

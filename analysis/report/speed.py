@@ -115,7 +115,7 @@ def study_profile_section(results: Path) -> list[str]:
     Returns
     -------
     list of str
-        Markdown lines: the paired `fast`-against-`paper` differences per point, the verdict
+        Markdown lines: the paired differences to `paper` per profile and point, the verdict
         of :func:`analysis.study.fidelity.choose_profile`, and ``DEFAULT_PROFILE`` beside it;
         a "not run yet" line when the file is missing.
     """
@@ -123,7 +123,7 @@ def study_profile_section(results: Path) -> list[str]:
     command = (".venv/bin/python benchmarks/fidelity.py --study profile --out "
                f"{shown_path(results / 'profile_check')} --workers 2 --target-ci 1")
     if not path.is_file():
-        return [not_run(command, "Study profile (`fast` against `paper`, issue 18): ")]
+        return [not_run(command, "Study profile (`fast` and `mid` against `paper`, issue 18): ")]
     table = pd.read_csv(path)
     table = table[table["study"] == "profile"]
     rows = pd.DataFrame({
@@ -145,7 +145,7 @@ def study_profile_section(results: Path) -> list[str]:
                  else f": **not** the rule's `{choice['profile']}`."))
     else:
         agree = f"`DEFAULT_PROFILE` stays `{default}` until the comparison is decisive."
-    return [f"Study profile (`profile_check/fidelity.csv`, `{command}`): the same seeds in both profiles at the "
+    return [f"Study profile (`profile_check/fidelity.csv`, `{command}`): the same seeds in every profile at the "
             "design's low and high points, reduced heap; apex angle (Eq. 1), and the paired differences "
             "of the other two readings with their 95 % half widths.", "", md_table(rows), "",
             fidelity.decision_text(table) + " " + agree]

@@ -236,7 +236,7 @@ def decision_text(table: pd.DataFrame) -> str:
     """One paragraph: the profile :func:`choose_profile` picks, why, and how sure the comparison is."""
     c = choose_profile(table)
     if not c["differences"]:
-        return "No paired `fast`-against-`paper` difference yet: no profile chosen."
+        return "No paired difference to `paper` yet: no profile chosen."
     parts = [f"{d:+.2f}" + (f" ± {ci:.2f}°" if np.isfinite(ci) else "° (one pair)") + f" at the {p} point"
              for p, (d, ci) in c["differences"].get(c["profile"], {}).items()]
     head = (f"Study profile by issue 18's rule: **`{c['profile']}`**, "
