@@ -49,6 +49,10 @@ def test_planted_paired_difference_found_with_hand_computed_interval() -> None:
     assert fast["diff_profile_deg"] == pytest.approx(diff.mean(), abs=1e-12)
     ref = t[t["group"] == "paper"].iloc[0]
     assert ref["diff_deg"] == 0.0 and ref["diff_ci95_deg"] == 0.0
+    # pairs count only seeds finished in both groups
+    runs = runs_table(diff, base)
+    runs = runs[~((runs["group"] == "paper") & runs["run_id"].isin(["low_s1", "low_s2"]))]
+    assert fidelity.compare(runs).set_index("group").loc["fast", "pairs"] == 10
 
 
 def test_null_difference_interval_contains_zero() -> None:
@@ -162,6 +166,22 @@ def test_choose_profile_falls_back_to_fast_with_its_bias_and_flags_wide_interval
     assert (c["profile"], c["within"], c["complete"]) == ("fast", True, False)
     one_point = decision_table([("fast", "low", 0.2, 0.5, 90.0)])
     assert fidelity.choose_profile(one_point)["within"] is False  # a point without pairs passes nothing
+
+
+def test_choose_profile_decides_at_the_cap_however_wide() -> None:
+    """At 25 pairs everywhere the sequential run stops: the verdict is final, its width stated."""
+    rows = [("fast", "low", -2.4, 0.8, 90.0), ("fast", "high", -0.5, 1.1, 140.0),
+            ("mid", "low", -0.6, 0.9, 300.0), ("mid", "high", 0.4, 1.2, 450.0)]
+    table = decision_table(rows)
+    c = fidelity.choose_profile(table)
+    assert (c["profile"], c["within"], c["complete"]) == ("mid", True, False)  # no pair counts: not at the cap
+    table["pairs"] = np.where(table["group"] == "paper", 0, 24)
+    assert fidelity.choose_profile(table)["complete"] is False
+    table["pairs"] = np.where(table["group"] == "paper", 0, 25)
+    c = fidelity.choose_profile(table)
+    assert (c["profile"], c["complete"], c["at_cap"]) == ("mid", True, True)
+    assert "Decided at the cap of 25 seed pairs" in fidelity.decision_text(table)
+    assert fidelity.choose_profile(table, cap=30)["complete"] is False
 
 
 def test_default_profile_follows_the_committed_comparison() -> None:

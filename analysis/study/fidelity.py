@@ -200,7 +200,8 @@ def enough(table: pd.DataFrame, study: str, target_ci: float) -> bool:
             and bool((sub["diff_ci95_deg"] <= target_ci).all()))
 
 
-def choose_profile(table: pd.DataFrame, tolerance: float = TOLERANCE_DEG) -> dict[str, Any]:
+def choose_profile(table: pd.DataFrame, tolerance: float = TOLERANCE_DEG,
+                   cap: int | None = None) -> dict[str, Any]:
     """The study's default profile by issue 18's rule, from :func:`compare`'s table.
 
     Rule: of the ``profile`` study's groups (named after profiles), the cheapest (least
@@ -208,15 +209,28 @@ def choose_profile(table: pd.DataFrame, tolerance: float = TOLERANCE_DEG) -> dic
     within +-``tolerance`` [deg] at every point; if none but `paper` does, `fast` all the
     same, its bias stated beside it (the full study at `paper` costs days per run).
 
+    Parameters
+    ----------
+    table
+        :func:`compare`'s table.
+    tolerance
+        [deg] for the mean difference and for the intervals' half widths.
+    cap
+        Seed pairs at which the comparison stops however wide its intervals (default the
+        ``profile`` study's seeds, 25: what the sequential run does).
+
     Returns
     -------
     dict
         ``profile`` (the choice), ``within`` (True when the choice passed the rule),
-        ``complete`` (every paired interval's half width at most ``tolerance``: the
-        comparison is decisive), ``differences`` (``{group: {point: [diff, ci95]}}`` [deg],
-        points with at least one seed pair; ci95 NaN with one).
+        ``complete`` (the comparison is decisive: every paired interval's half width at
+        most ``tolerance``, or every group at every point at ``cap`` pairs), ``at_cap``
+        (decisive by the cap with an interval still wider), ``differences``
+        (``{group: {point: [diff, ci95]}}`` [deg], points with at least one seed pair;
+        ci95 NaN with one).
     """
     study = STUDIES["profile"]
+    cap = study.seeds if cap is None else cap
     sub = table[table["study"] == "profile"]
     others = sub[sub["group"] != study.reference]
     others = others[np.isfinite(others["diff_deg"].astype(float))]  # points without pairs yet
@@ -227,9 +241,12 @@ def choose_profile(table: pd.DataFrame, tolerance: float = TOLERANCE_DEG) -> dic
                if set(diffs[g]) == set(study.points)
                and all(abs(d) <= tolerance for d, _ in diffs[g].values())]
     choice = passing[0] if passing else "fast"
-    complete = bool(diffs) and all(set(d) == set(study.points) and all(ci <= tolerance for _, ci in d.values())
-                                   for d in diffs.values())
-    return {"profile": choice, "within": bool(passing), "complete": complete, "differences": diffs}
+    every_point = bool(diffs) and all(set(d) == set(study.points) for d in diffs.values())
+    narrow = every_point and all(ci <= tolerance for d in diffs.values() for _, ci in d.values())
+    pairs = others["pairs"] if "pairs" in others else pd.Series(0, index=others.index)
+    at_cap = every_point and not narrow and bool((pairs >= cap).all())
+    return {"profile": choice, "within": bool(passing), "complete": narrow or at_cap, "at_cap": at_cap,
+            "differences": diffs}
 
 
 def decision_text(table: pd.DataFrame) -> str:
@@ -243,9 +260,13 @@ def decision_text(table: pd.DataFrame) -> str:
             + ("its mean paired difference to `paper` within ±1° at every point" if c["within"] else
                "though no profile but `paper` is within ±1° at every point: its bias must be stated")
             + (f" ({'; '.join(parts)}; 95 % intervals)." if parts else "."))
-    if not c["complete"]:
+    if c["at_cap"]:
+        head += (f" Decided at the cap of {STUDIES['profile'].seeds} seed pairs, with an interval still "
+                 "wider than ±1°.")
+    elif not c["complete"]:
         head += (" **Not decisive yet**: an interval is wider than ±1° or a point lacks pairs "
-                 "(`--target-ci 1` adds seed pairs until none is).")
+                 "(`--target-ci 1` adds seed pairs until none is, up to "
+                 f"{STUDIES['profile'].seeds}).")
     return head
 
 
@@ -269,6 +290,7 @@ def compare(runs: pd.DataFrame) -> pd.DataFrame:
 
     Columns: ``study``, ``point``, ``group``, ``n``, ``angle_mean_deg``, ``angle_sd_deg``
     [deg, Eq. 1], ``profile_mean_deg`` [deg, fitted flanks], ``wall_median_s`` [s],
+    ``pairs`` (seeds finished in both the group and the reference),
     ``diff_deg`` (group minus reference, mean of the seed pairs), ``diff_ci95_deg``
     (half width of its 95 % interval; NaN with fewer than two pairs); the same for the
     other two readings: ``diff_top5_deg``, ``diff_top5_ci95_deg`` (median of the five
@@ -283,6 +305,7 @@ def compare(runs: pd.DataFrame) -> pd.DataFrame:
             row = {"study": study, "point": point, "group": group, "n": len(g),
                    "angle_mean_deg": g["angle_height_deg"].mean(), "angle_sd_deg": g["angle_height_deg"].std(ddof=1),
                    "profile_mean_deg": g["angle_profile_deg"].mean(), "wall_median_s": g["wall_time_s"].median()}
+            row["pairs"] = int((g["angle_height_deg"] - ref["angle_height_deg"]).notna().sum())
             for reading, key in (("angle_height_deg", "diff"), ("angle_top5_deg", "diff_top5"),
                                  ("angle_profile_deg", "diff_profile")):
                 if reading in g and reading in ref:
