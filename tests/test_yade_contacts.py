@@ -67,7 +67,7 @@ def test_rolling_arm_is_the_mean_distance_from_the_centre_of_mass_to_the_surface
     assert res["arm"] == pytest.approx(0.788e-3, rel=0.01)  # the value the study runs with
 
 
-@pytest.mark.parametrize("profile", ["fast", "paper"])
+@pytest.mark.parametrize("profile", ["fast", "mid", "paper"])
 @pytest.mark.parametrize("body,omega", [("sphere", 20.0), ("clump", 5.0)])
 def test_spin_decays_at_the_constant_torque_rate(profile: str, body: str, omega: float) -> None:
     # Sliding friction 0: the only torque about the horizontal axis is the rolling moment,
@@ -84,7 +84,7 @@ def test_spin_decays_at_the_constant_torque_rate(profile: str, body: str, omega:
     assert res["yield_rotation_rad"] <= res["theory_yield_rotation_rad"] + 2 * omega * res["dt"] + 1e-9, res
 
 
-@pytest.mark.parametrize("profile", ["fast", "paper"])
+@pytest.mark.parametrize("profile", ["fast", "mid", "paper"])
 @pytest.mark.parametrize("body", ["sphere", "clump"])
 def test_oblique_impact_on_pla_takes_the_constant_torque_spin(profile: str, body: str) -> None:
     # 1 m/s at 45 deg, 1000 rad/s, sliding friction 0: the spin lost must be
@@ -111,7 +111,7 @@ def test_oblique_impact_at_the_corner_where_a_new_contact_borrows_the_wrong_cap(
     assert res["ratio"] == pytest.approx(1.0, abs=0.03), res
 
 
-@pytest.mark.parametrize("profile", ["fast", "paper"])
+@pytest.mark.parametrize("profile", ["fast", "mid", "paper"])
 def test_sphere_on_a_slope_holds_below_its_rolling_angle_and_rolls_above(profile: str) -> None:
     # tan(b_c) = mu_r R_arm / r.  At 0.9 b_c the cap holds the sphere: over 0.3 s it moves only
     # while its contact takes the tilted weight elastically (shear and rolling springs; measured
