@@ -168,9 +168,9 @@ _FAST: dict[str, Any] = _PAPER | {
     "young_pla": 12e6,
 }
 
-# `mid`: between the two, E = 20 / 120 MPa (shear modulus ~8 MPa, near the ~10 MPa below
-# which a softened modulus is reported to move the angle of repose; Lommen et al. 2014),
-# a step sqrt(10) = 3.2 times `fast`'s.  Issue 18's comparison measures it beside `fast`.
+# `mid`: between the two, E = 20 / 120 MPa, a step sqrt(10) = 3.2 times shorter than
+# `fast`'s (the old model's modulus study put 20 MPa nearer `paper` than 2 MPa, within its
+# noise).  Issue 18's comparison measures it beside `fast`.
 _MID: dict[str, Any] = _PAPER | {
     "young_quinoa": 20e6,
     "young_pla": 120e6,
