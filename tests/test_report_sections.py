@@ -400,8 +400,8 @@ def test_study_profile_verdict_and_default(tmp_path: Path) -> None:
     pd.DataFrame(rows, columns=[*FIDELITY_COLUMNS, "diff_top5_deg", "diff_top5_ci95_deg"]).to_csv(
         tmp_path / "profile_check" / "fidelity.csv", index=False)
     text = "\n".join(report.speed_section(tmp_path))
-    assert "| high | fast | 12 | 36.50 | 1.20 | -0.70 | 0.80 | 140 | -0.30 |" in text  # one pair: no ±
-    assert "| low | fast | 12 | 21.40 | 1.20 | +0.40 | 0.60 | 90 | +0.10 ± 0.50 |" in text
+    assert "| high | fast | 12 | – | 36.50 | 1.20 | -0.70 | 0.80 | 140 | -0.30 |" in text  # one pair: no ±
+    assert "| low | fast | 12 | – | 21.40 | 1.20 | +0.40 | 0.60 | 90 | +0.10 ± 0.50 |" in text
     assert "Study profile by issue 18's rule: **`fast`**" in text
     assert "+0.40 ± 0.60° at the low point; -0.70 ± 0.80° at the high point" in text
     assert f"`DEFAULT_PROFILE` is `{contract.DEFAULT_PROFILE}`" in text

@@ -128,6 +128,7 @@ def study_profile_section(results: Path) -> list[str]:
     table = table[table["study"] == "profile"]
     rows = pd.DataFrame({
         "point": table["point"], "group": table["group"], "runs": table["n"].astype(int),
+        "pairs": [fmt(v, ".0f") for v in table.get("pairs", pd.Series(float("nan"), index=table.index))],
         "apex angle mean [°]": [fmt(v, ".2f") for v in table["angle_mean_deg"]],
         "sd [°]": [fmt(v, ".2f") for v in table["angle_sd_deg"]],
         "difference to `paper` [°]": [fmt(v, "+.2f") for v in table["diff_deg"]],

@@ -387,11 +387,11 @@ def markdown(table: pd.DataFrame, trend: dict[str, float] | None = None,
              "half width of its 95 % confidence interval.", ""]
     for study, sub in table.groupby("study", sort=False):
         lines += [f"## {study}: {STUDIES[study].doc}", "",
-                  "| point | group | n | angle mean | sd | profile angle | diff to "
+                  "| point | group | n | pairs | angle mean | sd | profile angle | diff to "
                   f"{STUDIES[study].reference} | 95 % CI | wall median [s] |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for _, r in sub.iterrows():
-            lines.append(f"| {r.point} | {r.group} | {r.n} | {r.angle_mean_deg:.2f} | {r.angle_sd_deg:.2f} | "
+            lines.append(f"| {r.point} | {r.group} | {r.n} | {r.pairs} | {r.angle_mean_deg:.2f} | {r.angle_sd_deg:.2f} | "
                          f"{r.profile_mean_deg:.2f} | {r.diff_deg:+.2f} | ±{r.diff_ci95_deg:.2f} | "
                          f"{r.wall_median_s:.0f} |")
         lines.append("")
