@@ -14,6 +14,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from analysis import contract
+from analysis.errors import InputError
 from analysis.paths import RESULTS
 from analysis.study import fidelity
 
@@ -37,8 +39,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.target_ci is not None and not args.target_ci > 0:
         ap.error(f"--target-ci: {args.target_ci} is not a positive half width in degrees")
     if not args.report_only:
-        for name in args.study or list(fidelity.STUDIES):
-            fidelity.run_study(name, args.out, args.workers, args.seeds, args.target_ci)
+        try:
+            for name in args.study or list(fidelity.STUDIES):
+                fidelity.run_study(name, args.out, args.workers, args.seeds, args.target_ci)
+        except (InputError, contract.ContractError) as exc:  # e.g. a group's folder held by another driver
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
     text = fidelity.write_tables(args.out)
     if text is None:
         print(f"no finished runs under {args.out}", file=sys.stderr)
