@@ -184,7 +184,7 @@ PROFILES: dict[str, dict[str, Any]] = {"paper": _PAPER, "fast": _FAST, "mid": _M
 # the full 50 mm drop a 20 mm chassis holds no heap at the low point (4 of 975 grains stayed).
 REDUCED_HEAP: dict[str, Any] = {"chassis_diameter": 0.02, "outlet_height": 0.01,
                                 "funnel_top_diameter": 0.024, "n_grains": 600}
-# `paper` until the paired comparison of `fast` against `paper` under issue 18's rolling model
+# `paper` until the paired comparison of `fast` and `mid` against `paper` under issue 18's rolling model
 # (benchmarks/fidelity.py --study profile --out results/profile_check --target-ci 1, under way)
 # decides: the study's default becomes the cheapest profile within +-1 deg of `paper` at both
 # design points (analysis.study.fidelity.choose_profile; tests/test_fidelity_study.py holds it).

@@ -44,8 +44,7 @@ def profile_bias(results: Path, profile: str) -> str | None:
     diffs = choice["differences"].get(profile)
     if not diffs:
         return None
-    parts = [f"{d:+.2f}" + (f" ± {ci:.2f}°" if np.isfinite(ci) else "° (one pair)") + f" at the design's {p} point"
-             for p, (d, ci) in diffs.items()]
+    parts = [f"{fidelity.paired_text(d, ci)} at the design's {p} point" for p, (d, ci) in diffs.items()]
     within = all(abs(d) <= fidelity.TOLERANCE_DEG for d, _ in diffs.values())
     return (f"**Profile bias**: the `{profile}` profile's apex angle differs from the paper's moduli by "
             + "; ".join(parts) + " (paired seeds, reduced heap, 95 % intervals, `profile_check/fidelity.md`"

@@ -87,7 +87,7 @@ def modulus(e_quinoa: float) -> dict[str, float]:
 STUDIES: dict[str, Study] = {
     # Group names are profile names (choose_profile picks one); the settings over `fast` are that profile's moduli.
     "profile": Study("`fast` and `mid` against `paper` (reduced heap), paired by seed",
-                     {"fast": {}, "mid": {"young_quinoa": 20e6, "young_pla": 120e6},
+                     {"fast": {}, "mid": {k: contract.PROFILES["mid"][k] for k in ("young_quinoa", "young_pla")},
                       "paper": modulus(390e6)}, "paper", ("low", "high"), 25, base=REDUCED),
     "modulus": Study("Young's modulus (reduced heap, 0.20 T_R)",
                      {f"E{int(e / 1e6)}MPa": modulus(e) for e in (2e6, 5e6, 20e6, 100e6, 390e6)},
@@ -249,13 +249,17 @@ def choose_profile(table: pd.DataFrame, tolerance: float = TOLERANCE_DEG,
             "differences": diffs}
 
 
+def paired_text(diff: float, ci95: float) -> str:
+    """A paired difference and its 95 % half width [deg] as text ("-0.71 ± 1.11°"; one pair: no ±)."""
+    return f"{diff:+.2f}" + (f" ± {ci95:.2f}°" if np.isfinite(ci95) else "° (one pair)")
+
+
 def decision_text(table: pd.DataFrame) -> str:
     """One paragraph: the profile :func:`choose_profile` picks, why, and how sure the comparison is."""
     c = choose_profile(table)
     if not c["differences"]:
         return "No paired difference to `paper` yet: no profile chosen."
-    parts = [f"{d:+.2f}" + (f" ± {ci:.2f}°" if np.isfinite(ci) else "° (one pair)") + f" at the {p} point"
-             for p, (d, ci) in c["differences"].get(c["profile"], {}).items()]
+    parts = [f"{paired_text(d, ci)} at the {p} point" for p, (d, ci) in c["differences"].get(c["profile"], {}).items()]
     head = (f"Study profile by issue 18's rule: **`{c['profile']}`**, "
             + ("its mean paired difference to `paper` within ±1° at every point" if c["within"] else
                "though no profile but `paper` is within ±1° at every point: its bias must be stated")
