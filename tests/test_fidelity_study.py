@@ -136,10 +136,23 @@ def test_a_group_held_by_another_driver_is_a_clear_error(tmp_path: Path) -> None
     assert str(folder) in cp.stderr
 
 
-def test_design_prefix_is_the_smaller_design() -> None:
-    """Sequential sampling runs the first 2 n rows of the largest design: they must be n seeds per point."""
-    big, small = fidelity.point_table(("low", "high"), 25), fidelity.point_table(("low", "high"), 10)
-    pd.testing.assert_frame_equal(big.head(20).reset_index(drop=True), small.reset_index(drop=True))
+@pytest.mark.parametrize("n", [1, 10, 11, 12, 25])
+def test_a_smaller_design_runs_the_same_runs(n: int) -> None:
+    """Sequential sampling grows the design look by look: a run_id must keep its parameters,
+    or a finished run would be superseded when the design grows."""
+    big, small = fidelity.point_table(("low", "high"), 25), fidelity.point_table(("low", "high"), n)
+    assert len(small) == 2 * n and small["run_id"].is_unique
+    same = big.set_index("run_id").loc[small["run_id"]].reset_index()
+    pd.testing.assert_frame_equal(same, small, check_like=True)
+
+
+def test_two_workers_start_runs_of_one_point_side_by_side() -> None:
+    """The high point's runs take ~1.7 times the low point's: each pair of rows that two
+    workers start together must be of one point, else a core idles at the end of each look."""
+    t = fidelity.point_table(("low", "high"), 14)
+    point = t["run_id"].str.split("_").str[0]
+    assert (point.iloc[0::2].to_numpy() == point.iloc[1::2].to_numpy()).all()
+    assert list(t["run_id"].head(6)) == ["low_s1", "low_s2", "high_s1", "high_s2", "low_s3", "low_s4"]
 
 
 def decision_table(rows: list[tuple[str, str, float, float, float]]) -> pd.DataFrame:

@@ -115,8 +115,11 @@ STUDIES: dict[str, Study] = {
 def point_table(points: tuple[str, ...], seeds: int) -> pd.DataFrame:
     """Design rows: each point ``seeds`` times, the same seeds at every point and group.
 
-    Ordered by seed, the points interleaved (low_s1, high_s1, low_s2, ...), so that a
-    study stopped part-way has pairs at every point.
+    Ordered in blocks of :data:`SEED_STEP` seeds (seeds 1-2, 3-4, ...), point by point
+    within a block (low_s1, low_s2, high_s1, high_s2, low_s3, ...): a study stopped
+    part-way has pairs at every point, and two workers run runs of like cost side by side,
+    so neither waits idle for the other's longer run at the end of a look.  A run's
+    parameters depend only on its ``run_id``, not on ``seeds``.
     """
     factors = contract.factors()
     parts = []
@@ -124,10 +127,10 @@ def point_table(points: tuple[str, ...], seeds: int) -> pd.DataFrame:
         point = dict(zip("EFG", POINTS[name]))
         t = designs.verification(factors, point, n_repeats=seeds, base_seed=20241212)
         t["run_id"] = [f"{name}_s{i + 1}" for i in range(seeds)]
-        t["_order"] = range(seeds)
+        t["_block"] = [i // SEED_STEP for i in range(seeds)]
         parts.append(t)
     out = pd.concat(parts, ignore_index=True)
-    return out.sort_values("_order", kind="stable").drop(columns="_order").reset_index(drop=True)
+    return out.sort_values("_block", kind="stable").drop(columns="_block").reset_index(drop=True)
 
 
 def run_study(name: str, out: Path, workers: int | None, seeds: int | None = None,
@@ -160,10 +163,9 @@ def run_study(name: str, out: Path, workers: int | None, seeds: int | None = Non
     """
     study = STUDIES[name]
     cap = seeds or study.seeds
-    full = point_table(study.points, cap)  # seed-major: its first 2 n rows are n seeds at each point
     n = cap if target_ci is None else min(cap, min_seeds)
     while True:
-        table = full.iloc[: n * len(study.points)]
+        table = point_table(study.points, n)
         for group, settings in study.groups.items():
             folder = out / name / group
             if _finished(folder, table["run_id"]):
