@@ -234,12 +234,12 @@ def test_calibrated_point_runs_the_default_profile_and_lists_each_run(tmp_path: 
 
     fidelity.run_study("calibrated", tmp_path, workers=2)
     rows = pd.read_csv(tmp_path / "calibrated" / "default" / "responses.csv")
-    assert len(rows) == 3 and set(rows["profile"]) == {contract.DEFAULT_PROFILE}
+    assert len(rows) == 4 and set(rows["profile"]) == {contract.DEFAULT_PROFILE}
     design = pd.read_csv(tmp_path / "calibrated" / "default" / "design.csv")
     assert design[["mu_s_qq", "mu_s_qp", "mu_r_qq"]].drop_duplicates().values.tolist() == [[0.26, 0.38, 0.08]]
     text = fidelity.write_tables(tmp_path)
     table = text.split("Each run:")[1]
-    for rid in ("paper_s1", "paper_s2", "paper_s3"):
+    for rid in ("paper_s1", "paper_s2", "paper_s3", "paper_s4"):
         assert f"| {rid} |" in table
     apex = rows["angle_height_deg"]
     assert f"apex angle [deg]: mean {apex.mean():.2f}, sd {apex.std(ddof=1):.2f}" in table
