@@ -24,10 +24,10 @@ groups is not seed noise of one of them):
 * ``paper_point``: the `fast` profile at the paper's calibrated point, four seeds: the
   spread that the complete `paper`-profile run (``results/paper_full``) must fall within.
 * ``calibrated`` (issue 18): four seeds at full size at the paper's calibrated point
-  under ``params.DEFAULT_PROFILE`` (the issue asks for three; on two cores a third run
-  would run alone, so a fourth costs no wall time and every wall time is measured two
-  at a time) (``--study calibrated --out results/calibrated_point``):
+  under ``params.DEFAULT_PROFILE`` (``--study calibrated --out results/calibrated_point``):
   each run's three readings, wall and CPU time, steps and peak memory (:func:`run_rows`).
+  The issue asks for three; on two cores a third run would run alone, so a fourth costs
+  no wall time and every run's wall time is measured two at a time.
 * ``full_heap``: feeding stopped when the heap is full against 6,000 grains fed, full size.
 * ``feed_rate``: 2,000 against 3,000 grains/s, full size.
 
