@@ -118,19 +118,14 @@ def test_a_group_run_further_keeps_its_design(tmp_path: Path, fake_sim) -> None:
 
 def test_a_group_held_by_another_driver_is_a_clear_error(tmp_path: Path) -> None:
     """Two runners on one comparison: the second stops with one line naming the folder, status 2."""
-    import fcntl
     import subprocess
 
     folder = tmp_path / "profile" / "fast"
     folder.mkdir(parents=True)
-    held = open(folder / ".driver.lock", "a+")  # what a running driver holds (driver._DirLock)
-    fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    try:
+    with driver._DirLock(folder):  # the lock a running driver holds on its folder
         cp = subprocess.run([sys.executable, str(Path(__file__).parents[1] / "benchmarks" / "fidelity.py"),
                              "--study", "profile", "--out", str(tmp_path), "--seeds", "2"],
                             capture_output=True, text=True, timeout=300)
-    finally:
-        held.close()
     assert cp.returncode == 2, cp.stderr
     assert "Traceback" not in cp.stderr and "being run by another driver" in cp.stderr, cp.stderr
     assert str(folder) in cp.stderr
