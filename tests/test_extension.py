@@ -4,7 +4,7 @@ The bench runs are replaced here by a stand-in for ``driver.run_script`` that an
 bench_tests.py command line with a planted linear relation in bench_tests.py's JSON
 format (this test says so: the simulator is not run); everything else -- the command
 line, ``inputs.json``, reuse of finished files, atomic writes -- is the real code.  The
-real bench tests have their own tests in tests/test_bench_tests.py.
+real bench tests have their own tests in tests/test_bench_{tests,rolling,drops}.py.
 """
 from __future__ import annotations
 

@@ -4,11 +4,18 @@ from __future__ import annotations
 import json
 import subprocess
 from pathlib import Path
+from typing import Callable
 
 from analysis import contract
 from analysis.paths import YADE_PYTHON, YADE_SCRIPTS
 
 MIDDLE = contract.middle_levels()  # Table 2's middle levels (doe_tables/factors.csv)
+
+# The paper's measured coefficients, bench_tests.py's default inputs (seed paper, "Determination
+# of the friction coefficient" / "... restitution coefficient"), Poisson's ratios at Table 2's middle.
+MEASURED_INPUTS = {"poisson_quinoa": 0.25, "poisson_pla": 0.36, "restitution_qq": 0.347,
+                   "restitution_qp": 0.455, "mu_s_qq": 0.468, "mu_s_qp": 0.545, "mu_r_qq": 0.141,
+                   "mu_r_qp": 0.124}
 
 
 def run_script(name: str, *args: str, timeout: float = 900) -> subprocess.CompletedProcess:
@@ -22,6 +29,27 @@ def check(name: str, *args: str, profile: str = "paper") -> dict:
     cp = run_script("contact_checks.py", "--profile", profile, name, *args, timeout=300)
     assert cp.returncode == 0, cp.stderr[-2000:]
     return json.loads(cp.stdout.strip().splitlines()[-1])
+
+
+def bench_runner(folder: Path) -> Callable[..., dict]:
+    """Run ``bench_tests.py ARGS --profile tiny`` once per distinct call (cached); overrides of
+    :data:`MEASURED_INPUTS` as keywords.  Returns the run's JSON line."""
+    cache: dict = {}
+
+    def run(*args: str, **over: float) -> dict:
+        key = (args, tuple(sorted(over.items())))
+        if key not in cache:
+            extra: list[str] = []
+            if over:
+                path = folder / f"p{len(cache)}.json"
+                path.write_text(json.dumps({**MEASURED_INPUTS, **over}))
+                extra = ["--params", str(path)]
+            cp = run_script("bench_tests.py", *args, *extra, "--profile", "tiny", timeout=600)
+            assert cp.returncode == 0, cp.stderr[-3000:]
+            cache[key] = json.loads(cp.stdout.strip().splitlines()[-1])
+        return cache[key]
+
+    return run
 
 
 def write_params(path: Path, **over) -> Path:
