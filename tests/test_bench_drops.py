@@ -1,10 +1,6 @@
 """The virtual bench tests (``yade_scripts/bench_tests.py``): drops and restitution.
 
-Real YADE runs (Debian's yade 2023.02a, module form) on the ``tiny`` profile's soft
-moduli (E = 5 / 30 MPa, time step 7.9 us instead of 0.9 us): the mechanics checked here do not
-depend on the modulus (the paper-modulus runs in ``yade_scripts/BENCH_TESTS.md`` agree).
-Each expectation comes from theory or from the inputs, never from an earlier run.  The bench
-tests are split over three files so that the two test workers share them.
+Real YADE runs on the ``tiny`` profile, as in ``tests/test_bench_tests.py`` (which says why).
 """
 from __future__ import annotations
 

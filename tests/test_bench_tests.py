@@ -4,7 +4,8 @@ Real YADE runs (Debian's yade 2023.02a, module form) on the ``tiny`` profile's s
 moduli (E = 5 / 30 MPa, time step 7.9 us instead of 0.9 us): the mechanics checked here do not
 depend on the modulus (the paper-modulus runs in ``yade_scripts/BENCH_TESTS.md`` agree).
 Each expectation comes from theory or from the inputs, never from an earlier run.  The bench
-tests are split over three files so that the two test workers share them.
+tests are split over three files (this one, ``test_bench_rolling.py``, ``test_bench_drops.py``)
+so that the two test workers share them.
 """
 from __future__ import annotations
 
