@@ -51,5 +51,3 @@ def test_drop_on_glued_grains_lands_on_grains(bench) -> None:
     for d in res["detail"]:
         assert d["touched_backing"] is False
         assert 0.0 <= d["e"] < 1.05 * res["input"]["value"]
-
-

@@ -81,5 +81,3 @@ def test_rim_shape_alone_sets_the_rolling_onset_at_zero_rolling_friction(bench, 
     theory = rim_tip_slope(res["params"], n, edge, edge + 1)  # n = 6: (L - T) sin 30 deg / W = 0.2059
     # Measured: 0.2054 (n = 6), 0.0679 vs 0.0678 (n = 24); 8 edges of n = 6, 12, 24 within 2.3 %.
     assert d["tan_onset"] == pytest.approx(theory, rel=0.03)
-
-
