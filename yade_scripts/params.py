@@ -184,11 +184,14 @@ PROFILES: dict[str, dict[str, Any]] = {"paper": _PAPER, "fast": _FAST, "mid": _M
 # the full 50 mm drop a 20 mm chassis holds no heap at the low point (4 of 975 grains stayed).
 REDUCED_HEAP: dict[str, Any] = {"chassis_diameter": 0.02, "outlet_height": 0.01,
                                 "funnel_top_diameter": 0.024, "n_grains": 600}
-# `paper` until the paired comparison of `fast` and `mid` against `paper` under issue 18's rolling model
-# (benchmarks/fidelity.py --study profile --out results/profile_check --target-ci 1, under way)
-# decides: the study's default becomes the cheapest profile within +-1 deg of `paper` at both
-# design points (analysis.study.fidelity.choose_profile; tests/test_fidelity_study.py holds it).
-DEFAULT_PROFILE = "paper"
+# `mid`, by issue 18's rule (analysis.study.fidelity.choose_profile: the cheapest profile whose
+# mean paired difference to `paper` is within +-1 deg at both design points), from the comparison
+# committed in results/profile_check (benchmarks/fidelity.py --study profile --out
+# results/profile_check --target-ci 1; 24 seed pairs a point, reduced heap, apex angle): `mid` minus
+# `paper` -0.62 +- 0.78 deg at the low point, -0.73 +- 0.92 deg at the high point (95 % t
+# intervals); `fast` fails it (-2.19 +- 0.82, -1.46 +- 0.77).  `mid` reads about 0.7 deg low; the
+# report states it.  tests/test_fidelity_study.py holds this constant to the committed verdict.
+DEFAULT_PROFILE = "mid"
 
 
 class ParamError(ValueError):
