@@ -8,12 +8,20 @@ from analysis.contract import params as P
 from tests.yaderun import MIDDLE
 
 
-def test_factors_only_resolves_to_paper_profile() -> None:
+def test_factors_only_resolves_to_the_default_profile() -> None:
+    """No profile given: DEFAULT_PROFILE (`mid`, set by issue 18's comparison), the paper's geometry."""
     p = P.resolve(dict(MIDDLE))
-    assert p["profile"] == "paper" and p["n_grains"] == 7000
-    assert p["young_quinoa"] == 390e6 and p["young_pla"] == 2350e6
+    assert p["profile"] == P.DEFAULT_PROFILE == "mid" and p["n_grains"] == 7000
+    assert p["young_quinoa"] == 20e6 and p["young_pla"] == 120e6
     assert p["chassis_diameter"] == 0.05 and p["outlet_diameter"] == 0.01 and p["outlet_height"] == 0.05
     assert set(p) == set(P.SPECS) | {"profile"}
+
+
+def test_paper_profile_has_the_papers_moduli() -> None:
+    p = P.resolve(dict(MIDDLE, profile="paper"))
+    assert p["young_quinoa"] == 390e6 and p["young_pla"] == 2350e6 and p["n_grains"] == 7000
+    assert {k: v for k, v in p.items() if not k.startswith("young") and k != "profile"} == \
+        {k: v for k, v in P.resolve(dict(MIDDLE)).items() if not k.startswith("young") and k != "profile"}
 
 
 def test_override_and_profile() -> None:
