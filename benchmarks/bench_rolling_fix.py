@@ -8,7 +8,9 @@ CHECKPOINT is the ``checkpoint.yade.gz`` of a full-size repose run (for example 
 saved by a run that was stopped before it finished), PARAMS.json its ``params.json``.
 The scene is loaded once; for each variant the study's engines are built with
 ``quinoa.Model.engines`` -- the fix (``Model.fix_pla_contacts`` over every facet) run
-right after the interaction loop every 1 or 20 steps, or not at all -- and
+right after the interaction loop every 1 or 20 steps, or not at all, or (``visit_only``)
+a pass that reads every facet contact as the fix does and changes nothing: the part of the
+fix's cost that only finds the contacts to correct -- and
 ``--steps`` steps are timed, the variants in turn, ``--repeats`` times (the same scene
 and load for all; the scene moves on between repeats, so each repeat times a slightly
 later heap).  Prints one JSON object: median wall and CPU seconds per step of each
@@ -27,7 +29,18 @@ from pathlib import Path
 import params as P  # yade_scripts/, given on PYTHONPATH
 import quinoa as Q
 
-VARIANTS = {"every_step": 1, "every_20": 20, "none": None}
+VARIANTS = {"every_step": 1, "every_20": 20, "none": None, "visit_only": 1}
+
+
+def visit_only(facets: list, cap: float) -> int:
+    """The fix's reads without its writes: how many facet contacts it would have to correct."""
+    n = 0
+    for body in facets:
+        for i in body.intrs():
+            ph = i.phys
+            if ph is not None and (ph.maxBendPl != cap or ph.normalForce.squaredNorm() == 0.0):
+                n += 1
+    return n
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -54,7 +67,8 @@ def main(argv: list[str] | None = None) -> int:
     for _ in range(a.repeats):
         for name, period in VARIANTS.items():
             model = Q.Model(P.resolve(raw | {"rolling_fix_period": period or 1}), existing=True)
-            __main__.bench_fix = lambda m=model: m.fix_pla_contacts(facets)
+            __main__.bench_fix = (lambda m=model: visit_only(facets, m.cap_qp)) if name == "visit_only" \
+                else (lambda m=model: m.fix_pla_contacts(facets))
             O.engines = model.engines(fix_command="bench_fix()" if period else None)
             t0, c0 = time.perf_counter(), time.process_time()
             O.run(a.steps, True)
@@ -68,6 +82,7 @@ def main(argv: list[str] | None = None) -> int:
                       "ratio_to_every_20": {k: med[k] / med["every_20"] for k in med},
                       "median_cpu_s_per_step": med_cpu,
                       "cpu_ratio_to_every_20": {k: med_cpu[k] / med_cpu["every_20"] for k in med_cpu},
+                      "cpu_ratio_to_none": {k: med_cpu[k] / med_cpu["none"] for k in med_cpu},
                       "all_s_per_step": times, "all_cpu_s_per_step": cpu}))
     return 0
 

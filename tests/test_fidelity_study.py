@@ -238,3 +238,16 @@ def test_calibrated_point_runs_the_default_profile_and_lists_each_run(tmp_path: 
         assert f"| {rid} |" in table
     apex = rows["angle_height_deg"]
     assert f"apex angle [deg]: mean {apex.mean():.2f}, sd {apex.std(ddof=1):.2f}" in table
+
+
+def test_pass_share_is_the_pla_pass_cpu_over_the_run_cpu_per_group() -> None:
+    """Hand-computed shares: 10/40, 30/100, 20/100 -> median 0.25; a run without the pass left out."""
+    t = runs_table(np.zeros(4), np.full(4, 30.0))
+    t["cpu_time_s"] = [40.0, 40.0, 100.0, 100.0, 100.0, 100.0, 50.0, 50.0]
+    t["rolling_fix_cpu_s"] = [10.0, 4.0, 30.0, 10.0, 20.0, 10.0, np.nan, np.nan]  # seed 4 ran before issue 18
+    share = fidelity.pass_share(t, "profile").set_index("group")
+    assert share.loc["paper", "n"] == 3 and share.loc["fast", "n"] == 3
+    assert share.loc["paper", ["median", "min", "max"]].tolist() == pytest.approx([0.25, 0.20, 0.30])
+    assert share.loc["fast", ["median", "min", "max"]].tolist() == pytest.approx([0.10, 0.10, 0.10])
+    assert fidelity.pass_share(t.drop(columns="rolling_fix_cpu_s"), "profile").empty
+    assert fidelity.pass_share(t, "modulus").empty  # no run of that study

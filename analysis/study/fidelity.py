@@ -380,6 +380,37 @@ def _run_lines(rows: pd.DataFrame) -> list[str]:
     return lines + [""]
 
 
+def pass_share(runs: pd.DataFrame, study: str) -> pd.DataFrame:
+    """Share of each finished run's CPU time spent in the quinoa-PLA rolling pass, per point and group.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``point``, ``group``, ``n`` (runs that logged the pass), ``median``, ``min``,
+        ``max`` [1] of ``rolling_fix_cpu_s / cpu_time_s``; empty when no run logged it (runs
+        before issue 18).  A share s makes a run ``s / (1 - s)`` dearer than without the pass.
+    """
+    cols = ["point", "group", "n", "median", "min", "max"]
+    if not {"rolling_fix_cpu_s", "cpu_time_s"} <= set(runs.columns):
+        return pd.DataFrame(columns=cols)
+    sub = runs[(runs["study"] == study) & (runs["status"] == "ok")].copy()
+    sub["share"] = sub["rolling_fix_cpu_s"] / sub["cpu_time_s"]
+    sub = sub[np.isfinite(sub["share"])]
+    if sub.empty:
+        return pd.DataFrame(columns=cols)
+    g = sub.groupby(["point", "group"], sort=False)["share"]
+    return g.agg(n="count", median="median", min="min", max="max").reset_index()[cols]
+
+
+def _pass_lines(share: pd.DataFrame) -> list[str]:
+    if share.empty:
+        return []
+    parts = [f"{r['group']} at the {r['point']} point {100 * r['median']:.0f} % "
+             f"({100 * r['min']:.0f}–{100 * r['max']:.0f} %, {r['n']} runs)" for _, r in share.iterrows()]
+    return ["Quinoa–PLA rolling pass (`rolling_fix_cpu_s` / `cpu_time_s` of each run, median and range): "
+            + "; ".join(parts) + ".", ""]
+
+
 def _cell(v: Any) -> str:
     if isinstance(v, (float, np.floating)):
         return "" if not np.isfinite(v) else f"{v:.2f}" if abs(v) < 1e4 else f"{v:.0f}"
@@ -389,7 +420,7 @@ def _cell(v: Any) -> str:
 def markdown(table: pd.DataFrame, trend: dict[str, float] | None = None,
              runs: pd.DataFrame | None = None) -> str:
     """The comparison as a Markdown table per study."""
-    lines = ["# Fidelity of the `fast` profile", "",
+    lines = ["# Fidelity of the softened profiles", "",
              "Written by `benchmarks/fidelity.py` from the runs under this folder. Angle: Eq. (1) "
              "[deg]; difference: the group minus the study's reference, paired by seed, with the "
              "half width of its 95 % confidence interval.", ""]
@@ -403,6 +434,8 @@ def markdown(table: pd.DataFrame, trend: dict[str, float] | None = None,
                          f"{r.profile_mean_deg:.2f} | {r.diff_deg:+.2f} | ±{r.diff_ci95_deg:.2f} | "
                          f"{r.wall_median_s:.0f} |")
         lines.append("")
+        if runs is not None:
+            lines += _pass_lines(pass_share(runs, study))
         if study == "calibrated" and runs is not None:
             lines += ["Each run:", "", *_run_lines(run_rows(runs, "calibrated"))]
         if study == "modulus" and trend is not None:
