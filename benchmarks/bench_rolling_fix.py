@@ -74,9 +74,16 @@ def main(argv: list[str] | None = None) -> int:
             O.run(a.steps, True)
             times[name].append((time.perf_counter() - t0) / a.steps)
             cpu[name].append((time.process_time() - c0) / a.steps)
+    # Every interaction the facets hold at the end, potential ones (bounding boxes only)
+    # included: what Body.intrs() walks in C++ to return the real ones (a loaded checkpoint
+    # holds only the real ones until the collider runs).
+    from yade.utils import getBodyIdsContacts
+    held = sum(len(getBodyIdsContacts(f.id)) for f in facets)
+    real = sum(1 for f in facets for i in f.intrs() if i.isReal)
     med = {k: statistics.median(v) for k, v in times.items()}
     med_cpu = {k: statistics.median(v) for k, v in cpu.items()}
-    print(json.dumps({"grains": grains, "facet_contacts_at_start": contacts, "steps": a.steps,
+    print(json.dumps({"grains": grains, "facet_contacts_at_start": contacts,
+                      "facet_contacts_at_end": real, "facet_interactions_at_end": held, "steps": a.steps,
                       "repeats": a.repeats, "median_s_per_step": med,
                       "ratio_to_none": {k: med[k] / med["none"] for k in med},
                       "ratio_to_every_20": {k: med[k] / med["every_20"] for k in med},
