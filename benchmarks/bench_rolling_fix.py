@@ -2,7 +2,8 @@
 
 Usage (Debian's python3, module form of yade: no network port; yade_scripts/ on its path)::
 
-    PYTHONPATH=yade_scripts /usr/bin/python3 benchmarks/bench_rolling_fix.py CHECKPOINT PARAMS.json [--steps 200] [--repeats 5]
+    PYTHONPATH=yade_scripts /usr/bin/python3 benchmarks/bench_rolling_fix.py CHECKPOINT PARAMS.json \
+        [--steps 200] [--repeats 5] [--rings N]
 
 CHECKPOINT is the ``checkpoint.yade.gz`` of a full-size repose run (for example one
 saved by a run that was stopped before it finished), PARAMS.json its ``params.json``.
@@ -15,7 +16,9 @@ fix's cost that only finds the contacts to correct -- and
 and load for all; the scene moves on between repeats, so each repeat times a slightly
 later heap).  Prints one JSON object: median wall and CPU seconds per step of each
 variant and the ratios to ``none`` and to ``every_20`` (the period before issue 18); on
-a loaded machine the CPU figures are the ones to read.
+a loaded machine the CPU figures are the ones to read.  ``--rings N`` first rebuilds the
+funnel with N height bands (the same cone; the runs use 4), to see what smaller facet
+boxes do to the candidates the pass walks.
 """
 from __future__ import annotations
 
@@ -43,12 +46,31 @@ def visit_only(facets: list, cap: float) -> int:
     return n
 
 
+def rebuild_funnel(O, facets: list, p: dict, rings: int) -> list:
+    """Replace the funnel's facets (all but the chassis facet at z = 0) by ``rings`` bands of 48 segments."""
+    import math
+
+    chassis = [b for b in facets if abs(b.state.pos[2]) < 1e-12]
+    for b in facets:
+        if b not in chassis:
+            O.bodies.erase(b.id)
+    rt, ro = p["funnel_top_diameter"] / 2.0, p["outlet_diameter"] / 2.0
+    z_out = p["outlet_height"]
+    z_top = z_out + (rt - ro) / math.tan(math.radians(p["funnel_half_angle_deg"]))
+    pla = [m.label for m in O.materials].index("pla")
+    ids = Q.cone_facets(ro, z_out, rt, z_top, 48, pla, rings=rings)
+    return chassis + [O.bodies[i] for i in ids]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("checkpoint", type=Path)
     ap.add_argument("params", type=Path, help="the run's params.json")
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--rings", type=int, default=None,
+                    help="rebuild the funnel with this many height bands before timing (the runs use 4): "
+                         "the same cone, smaller facet boxes")
     a = ap.parse_args(argv)
     echo = json.loads(a.params.read_text())["params"]
     # A checkpoint of an older model may echo settings that no longer exist: keep the known ones.
@@ -58,6 +80,8 @@ def main(argv: list[str] | None = None) -> int:
     from yade.wrapper import Facet
 
     facets = [b for b in O.bodies if isinstance(b.shape, Facet)]
+    if a.rings is not None:
+        facets = rebuild_funnel(O, facets, P.resolve(raw), a.rings)
     times: dict[str, list[float]] = {k: [] for k in VARIANTS}
     cpu: dict[str, list[float]] = {k: [] for k in VARIANTS}
     import __main__
@@ -82,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     real = sum(1 for f in facets for i in f.intrs() if i.isReal)
     med = {k: statistics.median(v) for k, v in times.items()}
     med_cpu = {k: statistics.median(v) for k, v in cpu.items()}
-    print(json.dumps({"grains": grains, "facet_contacts_at_start": contacts,
+    print(json.dumps({"grains": grains, "rings": a.rings, "facets": len(facets), "facet_contacts_at_start": contacts,
                       "facet_contacts_at_end": real, "facet_interactions_at_end": held, "steps": a.steps,
                       "repeats": a.repeats, "median_s_per_step": med,
                       "ratio_to_none": {k: med[k] / med["none"] for k in med},
