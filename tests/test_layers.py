@@ -31,7 +31,8 @@ YADE_MODULES = {p.stem for p in YADE_SCRIPTS.glob("*.py")}  # params, quinoa, re
 # Modules (relative paths) that run under Debian's python3 inside YADE, not in the venv: they
 # import yade_scripts' modules by name (their launcher puts yade_scripts/ on PYTHONPATH).
 YADE_SIDE = {"benchmarks/bench_settled_bed.py": "its --worker mode runs in Debian's python3 with YADE",
-             "benchmarks/bench_rolling_fix.py": "runs in Debian's python3 with YADE on a loaded checkpoint"}
+             "benchmarks/bench_rolling_fix.py": "runs in Debian's python3 with YADE on a loaded checkpoint",
+             "benchmarks/bench_step_engines.py": "resumes a copy of a run in Debian's python3 with YADE"}
 STATS_FORBIDDEN_IMPORTS = {"argparse", "subprocess"}
 WRITERS = {"write_text", "write_bytes", "to_csv", "to_json", "savefig", "mkdir", "atomic_write", "write_if_changed"}
 
