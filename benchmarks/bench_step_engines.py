@@ -8,8 +8,9 @@ RUN_FOLDER is a run folder holding ``input.json`` and ``checkpoint.yade.gz`` (a 
 flight or stopped).  The two files are copied to a temporary folder, the copy is resumed
 with the run's own engines (the PyRunners of ``repose.py`` included; nothing is written
 back to RUN_FOLDER), 50 steps are run to settle the collider, then ``--steps`` steps are
-timed.  Prints one JSON object: simulated time, grains, interactions (all and real), CPU
-and wall milliseconds per step, and each engine's share of the timed wall time.
+timed.  Prints the copy's progress lines, then one JSON object: simulated time, grains,
+interactions (all and real), CPU and wall milliseconds per step, and each engine's share
+of the timed wall time.
 """
 from __future__ import annotations
 
