@@ -72,6 +72,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="rebuild the funnel with this many height bands before timing (the runs use 4): "
                          "the same cone, smaller facet boxes")
     a = ap.parse_args(argv)
+    if a.rings is not None and a.rings < 1:
+        ap.error(f"--rings must be at least 1, got {a.rings}")
     echo = json.loads(a.params.read_text())["params"]
     # A checkpoint of an older model may echo settings that no longer exist: keep the known ones.
     raw = {k: v for k, v in echo.items() if k in P.SPECS or k == "profile"}

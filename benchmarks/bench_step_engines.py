@@ -30,6 +30,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("run_folder", type=Path)
     ap.add_argument("--steps", type=int, default=1500)
     a = ap.parse_args(argv)
+    missing = [n for n in ("input.json", R.CHECKPOINT) if not (a.run_folder / n).is_file()]
+    if missing:
+        ap.error(f"run_folder {a.run_folder}: no {', '.join(missing)} (a run in flight or stopped holds both)")
+    if a.steps < 1:
+        ap.error(f"--steps must be at least 1, got {a.steps}")
     import __main__
 
     with tempfile.TemporaryDirectory() as tmp:
