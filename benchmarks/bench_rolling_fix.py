@@ -16,7 +16,10 @@ fix's cost that only finds the contacts to correct -- and
 and load for all; the scene moves on between repeats, so each repeat times a slightly
 later heap).  Prints one JSON object: median wall and CPU seconds per step of each
 variant and the ratios to ``none`` and to ``every_20`` (the period before issue 18); on
-a loaded machine the CPU figures are the ones to read.  ``--rings N`` first rebuilds the
+a loaded machine the CPU figures are the ones to read.  It also prints the pass's own CPU
+per step as the runs count it (``rolling_fix_cpu_s``, a ``process_time`` around the pass)
+beside the every-step-minus-none difference, to show whether that counter holds all the
+pass's cost.  ``--rings N`` first rebuilds the
 funnel with N height bands (the same cone; the runs use 4), to see what smaller facet
 boxes do to the candidates the pass walks.
 """
@@ -86,6 +89,7 @@ def main(argv: list[str] | None = None) -> int:
         facets = rebuild_funnel(O, facets, P.resolve(raw), a.rings)
     times: dict[str, list[float]] = {k: [] for k in VARIANTS}
     cpu: dict[str, list[float]] = {k: [] for k in VARIANTS}
+    timed_cpu: dict[str, list[float]] = {k: [] for k in VARIANTS}
     import __main__
 
     grains = sum(1 for b in O.bodies if b.isClump)
@@ -93,13 +97,22 @@ def main(argv: list[str] | None = None) -> int:
     for _ in range(a.repeats):
         for name, period in VARIANTS.items():
             model = Q.Model(P.resolve(raw | {"rolling_fix_period": period or 1}), existing=True)
-            __main__.bench_fix = (lambda m=model: visit_only(facets, m.cap_qp)) if name == "visit_only" \
+            step = (lambda m=model: visit_only(facets, m.cap_qp)) if name == "visit_only" \
                 else (lambda m=model: m.fix_pla_contacts(facets))
+            spent = [0.0]
+
+            def timed(step=step, spent=spent) -> None:  # the pass's own CPU, as repose.py counts it
+                c = time.process_time()
+                step()
+                spent[0] += time.process_time() - c
+
+            __main__.bench_fix = timed
             O.engines = model.engines(fix_command="bench_fix()" if period else None)
             t0, c0 = time.perf_counter(), time.process_time()
             O.run(a.steps, True)
             times[name].append((time.perf_counter() - t0) / a.steps)
             cpu[name].append((time.process_time() - c0) / a.steps)
+            timed_cpu[name].append(spent[0] / a.steps)
     # Every interaction the facets hold at the end, potential ones (bounding boxes only)
     # included: what Body.intrs() walks in C++ to return the real ones (a loaded checkpoint
     # holds only the real ones until the collider runs).
@@ -116,6 +129,9 @@ def main(argv: list[str] | None = None) -> int:
                       "median_cpu_s_per_step": med_cpu,
                       "cpu_ratio_to_every_20": {k: med_cpu[k] / med_cpu["every_20"] for k in med_cpu},
                       "cpu_ratio_to_none": {k: med_cpu[k] / med_cpu["none"] for k in med_cpu},
+                      # The in-run counter (result.json's rolling_fix_cpu_s) against the A/B difference:
+                      "median_timed_pass_cpu_s_per_step": {k: statistics.median(v) for k, v in timed_cpu.items()},
+                      "ab_pass_cpu_s_per_step": med_cpu["every_step"] - med_cpu["none"],
                       "all_s_per_step": times, "all_cpu_s_per_step": cpu}))
     return 0
 
