@@ -413,7 +413,10 @@ def _pass_lines(share: pd.DataFrame) -> list[str]:
 
 def _cell(v: Any) -> str:
     if isinstance(v, (float, np.floating)):
-        return "" if not np.isfinite(v) else f"{v:.2f}" if abs(v) < 1e4 else f"{v:.0f}"
+        if not np.isfinite(v):
+            return ""
+        # counts read back from CSV as floats (grains on chassis) print as counts
+        return f"{v:.0f}" if abs(v) >= 1e4 or float(v).is_integer() else f"{v:.2f}"
     return str(v)
 
 
