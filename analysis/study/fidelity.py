@@ -357,6 +357,8 @@ RUN_COLUMNS: dict[str, str] = {
     "grains_on_chassis": "grains on chassis", "simulated_time_s": "simulated [s]", "steps": "steps",
     "wall_time_s": "wall [s]", "cpu_time_s": "CPU [s]", "rolling_fix_cpu_s": "PLA pass CPU [s]",
     "peak_memory_mb": "peak memory [MB]"}
+# read back from CSV as floats, printed as counts
+COUNT_COLUMNS = frozenset({"grains_on_chassis", "steps"})
 
 
 def run_rows(runs: pd.DataFrame, study: str) -> pd.DataFrame:
@@ -370,7 +372,7 @@ def _run_lines(rows: pd.DataFrame) -> list[str]:
     heads = [RUN_COLUMNS[c] for c in rows.columns]
     lines = ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
     for _, r in rows.iterrows():
-        lines.append("| " + " | ".join(_cell(r[c]) for c in rows.columns) + " |")
+        lines.append("| " + " | ".join(_cell(r[c], c in COUNT_COLUMNS) for c in rows.columns) + " |")
     lines.append("")
     for c in ("angle_height_deg", "angle_top5_deg", "angle_profile_deg"):
         if c in rows and rows[c].notna().sum() >= 2:
@@ -411,12 +413,11 @@ def _pass_lines(share: pd.DataFrame) -> list[str]:
             + "; ".join(parts) + ".", ""]
 
 
-def _cell(v: Any) -> str:
+def _cell(v: Any, count: bool = False) -> str:
     if isinstance(v, (float, np.floating)):
         if not np.isfinite(v):
             return ""
-        # counts read back from CSV as floats (grains on chassis) print as counts
-        return f"{v:.0f}" if abs(v) >= 1e4 or float(v).is_integer() else f"{v:.2f}"
+        return f"{v:.0f}" if count or abs(v) >= 1e4 else f"{v:.2f}"
     return str(v)
 
 
