@@ -50,18 +50,13 @@ def visit_only(facets: list, cap: float) -> int:
 
 
 def rebuild_funnel(O, facets: list, p: dict, rings: int) -> list:
-    """Replace the funnel's facets (all but the chassis facet at z = 0) by ``rings`` bands of 48 segments."""
-    import math
-
+    """Replace the funnel's facets (all but the chassis facet at z = 0) by ``rings`` bands in height."""
     chassis = [b for b in facets if abs(b.state.pos[2]) < 1e-12]
     for b in facets:
         if b not in chassis:
             O.bodies.erase(b.id)
-    rt, ro = p["funnel_top_diameter"] / 2.0, p["outlet_diameter"] / 2.0
-    z_out = p["outlet_height"]
-    z_top = z_out + (rt - ro) / math.tan(math.radians(p["funnel_half_angle_deg"]))
     pla = [m.label for m in O.materials].index("pla")
-    ids = Q.cone_facets(ro, z_out, rt, z_top, 48, pla, rings=rings)
+    ids = Q.funnel_facets(p, pla, rings=rings)
     return chassis + [O.bodies[i] for i in ids]
 
 

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import re
+import subprocess
 from pathlib import Path
 
 from analysis import provenance as P
@@ -13,8 +14,39 @@ def test_provenance_names_this_checkout_and_says_unknown_without_git(tmp_path: P
     here = P.provenance()
     assert re.fullmatch(r"[0-9a-f]{40}", here["commit"]) and isinstance(here["dirty"], bool)
     assert P.provenance(tmp_path) == {"commit": "unknown", "dirty": "unknown"}  # not a git work tree
-    monkeypatch.setattr(P.shutil, "which", lambda name: None)  # git not installed
+    monkeypatch.setattr(P._RUNFILES.shutil, "which", lambda name: None)  # git not installed
     assert P.provenance() == {"commit": "unknown", "dirty": "unknown"}
+
+
+def git(repo: Path, *args: str) -> str:
+    env = {"GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t",
+           "GIT_COMMITTER_EMAIL": "t@t", "PATH": "/usr/bin:/bin"}
+    return subprocess.run(["git", "-C", str(repo), *args], check=True, capture_output=True, text=True, env=env).stdout
+
+
+def test_dirty_means_the_code_differs_not_the_results(tmp_path: Path) -> None:
+    """A driver appending to a tracked run log leaves the code clean; a changed, deleted or new code file does not."""
+    repo = tmp_path / "repo"
+    for rel in ("yade_scripts/repose.py", "analysis/cli.py", "results/study/run.log", "results/study/responses.csv"):
+        (repo / rel).parent.mkdir(parents=True, exist_ok=True)
+        (repo / rel).write_text("x\n")
+    git(repo.parent, "init", "-q", str(repo))
+    git(repo, "add", "-A")
+    git(repo, "commit", "-q", "-m", "c")
+    head = git(repo, "rev-parse", "HEAD").strip()
+    assert P.provenance(repo) == {"commit": head, "dirty": False}
+    (repo / "results/study/run.log").write_text("x\nmore\n")  # what the driver does to tracked results
+    (repo / "results/study/new_run").mkdir()
+    (repo / "results/study/new_run/result.json").write_text("{}")
+    assert P.provenance(repo) == {"commit": head, "dirty": False}
+    (repo / "yade_scripts/repose.py").write_text("y\n")
+    assert P.provenance(repo)["dirty"] is True
+    git(repo, "checkout", "-q", "--", "yade_scripts/repose.py")
+    (repo / "analysis/new_module.py").write_text("z\n")  # new code, not yet committed
+    assert P.provenance(repo)["dirty"] is True
+    (repo / "analysis/new_module.py").unlink()
+    (repo / "analysis/cli.py").unlink()
+    assert P.provenance(repo)["dirty"] is True
 
 
 def run(folder: Path, provenance: dict | None) -> None:

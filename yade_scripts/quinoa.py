@@ -354,6 +354,27 @@ def disc_facet(radius: float, z: float, material: int) -> int:
     return facet(verts, material)
 
 
+FUNNEL_SEGMENTS = 48  # the polygonal funnel's radius is within 0.2 % of the circle's
+FUNNEL_RINGS = 4  # bands in height: smaller facet boxes, fewer candidate contacts (README "Speed")
+
+
+def funnel_cone(p: dict) -> tuple[float, float, float, float]:
+    """The funnel's cone from resolved parameters: ``(r_outlet, z_outlet, r_top, z_top)`` [m].
+
+    The outlet sits at ``outlet_height``; the wall rises at ``funnel_half_angle_deg`` from
+    the axis until its radius is half the top diameter.
+    """
+    r_top, r_out = p["funnel_top_diameter"] / 2.0, p["outlet_diameter"] / 2.0
+    z_out = p["outlet_height"]
+    return r_out, z_out, r_top, z_out + (r_top - r_out) / math.tan(math.radians(p["funnel_half_angle_deg"]))
+
+
+def funnel_facets(p: dict, material: int, rings: int = FUNNEL_RINGS) -> list[int]:
+    """Append the funnel's wall (:func:`funnel_cone`, :data:`FUNNEL_SEGMENTS` segments) and return its ids."""
+    r_out, z_out, r_top, z_top = funnel_cone(p)
+    return cone_facets(r_out, z_out, r_top, z_top, FUNNEL_SEGMENTS, material, rings=rings)
+
+
 def cone_facets(r_bottom: float, z_bottom: float, r_top: float, z_top: float, segments: int,
                 material: int, rings: int = 1) -> list[int]:
     """Side of a truncated cone (axis z) as ``2 * segments * rings`` facets, no caps.

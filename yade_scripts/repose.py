@@ -27,7 +27,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import params as P  # noqa: E402  (pure Python: validation before yade loads)
-from runfiles import atomic_write_json, atomic_write_text, exit_now  # noqa: E402
+from runfiles import atomic_write_json, atomic_write_text, exit_now, provenance  # noqa: E402
 
 CHECKPOINT = "checkpoint.yade.gz"
 # trace.csv: progress every 4 checks (0.02 s simulated): time [s], step, wall time [s],
@@ -39,25 +39,6 @@ TRACE_COLUMNS = ("t_s", "step", "wall_s", "generated", "alive", "in_funnel", "re
 # A grain may give the apex when it touches something and moves slower than this [m/s]: a
 # grain in flight or bouncing off the apex does not (a heap at the rest threshold moves at mm/s).
 REST_SPEED = 0.05
-
-
-def provenance(root: Path) -> dict:
-    """The project commit this code is at and whether tracked files differ from it.
-
-    ``{"commit": sha or "unknown", "dirty": bool or None}``; never raises (no git, no repo).
-    """
-    import subprocess
-
-    def git(*args: str) -> str | None:
-        try:
-            cp = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True, timeout=30)
-        except (OSError, subprocess.SubprocessError):
-            return None
-        return cp.stdout if cp.returncode == 0 else None
-
-    sha = git("rev-parse", "HEAD")
-    status = git("status", "--porcelain", "--untracked-files=no")
-    return {"commit": sha.strip() if sha else "unknown", "dirty": bool(status.strip()) if status is not None else None}
 
 
 def load_params(path: Path) -> dict:
@@ -98,10 +79,7 @@ class Repose:
         self.p, self.outdir, self.log = p, outdir, log
         R = p["chassis_diameter"] / 2.0
         self.R = R
-        self.z_outlet = p["outlet_height"]
-        rt, ro = p["funnel_top_diameter"] / 2.0, p["outlet_diameter"] / 2.0
-        self.z_top = self.z_outlet + (rt - ro) / math.tan(math.radians(p["funnel_half_angle_deg"]))
-        self.r_top, self.r_out = rt, ro
+        self.r_out, self.z_outlet, self.r_top, self.z_top = Q.funnel_cone(p)
         # grains of a monolayer on the chassis (each covering length x width)
         self.monolayer = int(math.pi * R * R / (p["grain_length"] * p["grain_width"]))
         # feed_cap: grains fed once the heap was judged full (None while it grows);
@@ -120,10 +98,7 @@ class Repose:
         O.reset()
         self.model = Q.Model(p)
         self.facets = [Q.disc_facet(self.R, 0.0, self.model.pla)]
-        # 48 segments: the polygonal funnel's radius is within 0.2 % of the circle's;
-        # 4 bands in height: smaller facet boxes, fewer candidate contacts (README "Speed").
-        self.facets += Q.cone_facets(self.r_out, self.z_outlet, self.r_top, self.z_top, 48,
-                                     self.model.pla, rings=4)
+        self.facets += Q.funnel_facets(p, self.model.pla)
         self.facet_bodies = [O.bodies[i] for i in self.facets]
         O.dt = self.model.dt
         steps = lambda seconds: max(1, int(round(seconds / O.dt)))  # noqa: E731

@@ -1,9 +1,14 @@
-"""Files of a run folder, written atomically (temp file + rename). Standard library + numpy."""
+"""Files of a run folder, written atomically (temp file + rename), and the code's provenance.
+
+Standard library + numpy.
+"""
 from __future__ import annotations
 
 import json
 import math
 import os
+import shutil
+import subprocess
 import sys
 from pathlib import Path
 from typing import Any
@@ -61,6 +66,39 @@ def write_vtk_spheres(path: Path, centres: np.ndarray, radii: np.ndarray, grain:
     out += ["SCALARS grain int 1", "LOOKUP_TABLE default"]
     out += [str(int(g)) for g in grain]
     atomic_write_text(path, "\n".join(out) + "\n")
+
+
+UNKNOWN = "unknown"  # no git, or not a git work tree
+# The files that make, drive or analyse a run. A run log or responses.csv that the driver
+# appends to under results/ does not make the code differ from its commit.
+CODE_PATHS = ("yade_scripts", "analysis", "benchmarks", "tools", "doe_tables", "run_all.sh",
+              "requirements.txt", "pyproject.toml")
+
+
+def _git(root: Path, *args: str) -> str | None:
+    """``git -C root ARGS`` stdout, or ``None`` when git is missing or fails."""
+    if shutil.which("git") is None:
+        return None
+    try:
+        cp = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return cp.stdout if cp.returncode == 0 else None
+
+
+def provenance(root: Path) -> dict:
+    """The commit of the project at ``root`` and whether its code differs from it; never raises.
+
+    ``{"commit": 40 hex digits or "unknown", "dirty": bool or "unknown"}``: ``dirty`` is true
+    when a file under :data:`CODE_PATHS` is changed, staged, deleted or new (untracked, not
+    ignored); results do not count. Both Pythons use this one definition (the analysis
+    package through ``analysis.provenance``).
+    """
+    head = _git(root, "rev-parse", "HEAD")
+    if head is None:
+        return {"commit": UNKNOWN, "dirty": UNKNOWN}
+    status = _git(root, "status", "--porcelain", "--untracked-files=normal", "--", *CODE_PATHS)
+    return {"commit": head.strip(), "dirty": UNKNOWN if status is None else bool(status.strip())}
 
 
 def exit_now(code: int) -> None:
