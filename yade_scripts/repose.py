@@ -9,7 +9,9 @@ overrides of its settings (``yade_scripts/params.py`` lists every key with unit
 and range).  OUTDIR receives ``params.json`` (the resolved inputs with units),
 ``result.json``, ``heap.csv``, ``heap.vtk``, ``trace.csv`` and ``yade.log``.  A checkpoint is
 saved every ``checkpoint_interval_s`` of simulated time; started again on the
-same OUTDIR the run resumes from it.  A finished run is never overwritten.
+same OUTDIR the run resumes from it; without one it starts again from t = 0, and
+``yade.log`` first names what an earlier attempt there had reached.  A finished run is
+never overwritten.
 
 Exit status: 0 done (or already done), 2 bad input, 3 simulation failed
 (``result.json`` says why), 4 OUTDIR holds a different finished run, 1 crash.
@@ -20,6 +22,7 @@ import argparse
 import json
 import math
 import os
+import re
 import resource
 import sys
 import time
@@ -39,6 +42,28 @@ TRACE_COLUMNS = ("t_s", "step", "wall_s", "generated", "alive", "in_funnel", "re
 # A grain may give the apex when it touches something and moves slower than this [m/s]: a
 # grain in flight or bouncing off the apex does not (a heap at the rest threshold moves at mm/s).
 REST_SPEED = 0.05
+
+
+# A progress line of yade.log (Repose.housekeeping): "t = 1.200 s  step 305520  wall 9297 s ..."
+PROGRESS = re.compile(r"\bt = ([0-9.]+) s  step (\d+)  wall (\d+) s")
+
+
+def last_progress(log_path: Path) -> str | None:
+    """``"t = ... s, step ..., wall ... s"`` of the last progress line in ``log_path``; None without one.
+
+    Read when a run folder has no checkpoint: an earlier attempt's progress there is lost
+    (the checkpoint was removed, or never came with the folder to this machine), and the
+    log says so before the run starts again from t = 0.
+    """
+    try:
+        text = log_path.read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return None
+    hits = PROGRESS.findall(text)
+    if not hits:
+        return None
+    t, step, wall = hits[-1]
+    return f"t = {t} s, step {step}, wall {wall} s"
 
 
 def load_params(path: Path) -> dict:
@@ -432,6 +457,7 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         return 4
     atomic_write_json(echo_path, params_echo(p))
+    lost = None if ckpt.exists() else last_progress(outdir / "yade.log")
     log = Log(outdir / "yade.log")
     import __main__
 
@@ -440,6 +466,9 @@ def main(argv: list[str] | None = None) -> int:
     if ckpt.exists():
         run.resume(ckpt)
     else:
+        if lost:
+            log(f"no checkpoint: the earlier attempt's progress (last logged: {lost}) is lost; "
+                "starting again from t = 0")
         run.build()
         log(f"new run: profile {p['profile']}, {p['n_grains']} grains, dt = {run.O.dt:.3e} s "
             f"({p['timestep_fraction']:.2f} T_R), funnel {run.z_outlet * 1e3:.0f}-{run.z_top * 1e3:.1f} mm")
