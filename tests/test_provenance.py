@@ -91,3 +91,30 @@ def test_a_stage_records_the_commit_that_ran_it(tmp_path: Path, monkeypatch) -> 
                              "timeout": None, "scheduler": None, "set": [], "threads": 1})()
     common.run_stage_design("pb", __import__("pandas").DataFrame({"run_id": ["pb_01"]}), args)
     assert written["stage.json"]["provenance"] == {"commit": "d" * 40, "dirty": False}
+
+
+CPUINFO = """processor\t: 0
+vendor_id\t: AuthenticAMD
+cpu family\t: 25
+model\t\t: 17
+model name\t: AMD EPYC
+stepping\t: 1
+flags\t\t: fpu sse2 avx2 avx512f avx512dq
+
+processor\t: 1
+cpu family\t: 6
+model name\t: Another CPU
+flags\t\t: fpu sse2
+"""
+
+
+def test_a_run_names_the_processor_of_the_first_block(tmp_path: Path) -> None:
+    """``runfiles.machine`` reads /proc/cpuinfo's layout (here a copy of this machine's, 2026-12-21)."""
+    machine = P._RUNFILES.machine
+    info = tmp_path / "cpuinfo"
+    info.write_text(CPUINFO)
+    got = machine(info)
+    assert got["cpu"] == "AMD EPYC (family 25, model 17, stepping 1)" and got["avx512"] is True
+    info.write_text(CPUINFO.replace(" avx512f avx512dq", ""))
+    assert machine(info)["avx512"] is False
+    assert machine(tmp_path / "absent") == {"cpu": "unknown", "cores": machine(info)["cores"], "avx512": "unknown"}

@@ -61,6 +61,7 @@ def test_tiny_heap_writes_the_contract(tiny_run: Path, tmp_path: Path) -> None:
     assert 0.0 < res["angle_profile_deg"] < 90.0 and set(res["angle_definitions"]) == {
         "angle_height_deg", "angle_top5_deg", "angle_profile_deg"}
     assert len(res["provenance"]["commit"]) in (40, 7) and res["provenance"]["dirty"] in (True, False)
+    assert res["provenance"]["machine"]["cores"] >= 1 and res["provenance"]["machine"]["cpu"]
     # trace.csv carries the three readings once feeding has stopped, the last row the final ones.
     t = trace(tiny_run)
     head, rows_t = t[0], t[1:]

@@ -30,7 +30,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import params as P  # noqa: E402  (pure Python: validation before yade loads)
-from runfiles import atomic_write_json, atomic_write_text, exit_now, provenance  # noqa: E402
+from runfiles import atomic_write_json, atomic_write_text, exit_now, machine, provenance  # noqa: E402
 
 CHECKPOINT = "checkpoint.yade.gz"
 # trace.csv: progress every 4 checks (0.02 s simulated): time [s], step, wall time [s],
@@ -286,7 +286,8 @@ class Repose:
     def run(self) -> None:
         self.t_wall, self.t_cpu = time.time(), time.process_time()
         self.state["segments"] += 1
-        self.state.setdefault("provenance", []).append(provenance(Path(__file__).resolve().parents[1]))
+        self.state.setdefault("provenance", []).append({**provenance(Path(__file__).resolve().parents[1]),
+                                                        "machine": machine()})
         # Profiling on request only (benchmarks): per-engine times cost a little.
         self.O.timingEnabled = os.environ.get("QUINOA_TIMING") == "1"
         self.O.run(-1, True)

@@ -101,6 +101,30 @@ def provenance(root: Path) -> dict:
     return {"commit": head.strip(), "dirty": UNKNOWN if status is None else bool(status.strip())}
 
 
+def machine(cpuinfo: Path = Path("/proc/cpuinfo")) -> dict:
+    """The processor a run segment ran on: wall times and, across machines, heaps differ by it.
+
+    ``{"cpu": "<model name> (family F, model M, stepping S)" or "unknown", "cores":
+    os.cpu_count(), "avx512": bool or "unknown"}`` (the same seed and code gave other
+    heaps from t = 0.2 s on another machine: libm picks its code by the CPU's features).
+    """
+    fields: dict[str, str] = {}
+    try:
+        for line in cpuinfo.read_text(encoding="utf-8", errors="replace").splitlines():
+            key, _, value = line.partition(":")
+            key = key.strip()
+            if not key and fields:
+                break  # the first processor's block is enough
+            fields.setdefault(key, value.strip())
+    except OSError:
+        pass
+    name = fields.get("model name")
+    cpu = (f"{name} (family {fields.get('cpu family', '?')}, model {fields.get('model', '?')}, "
+           f"stepping {fields.get('stepping', '?')})") if name else UNKNOWN
+    flags = fields.get("flags")
+    return {"cpu": cpu, "cores": os.cpu_count(), "avx512": ("avx512f" in flags.split()) if flags else UNKNOWN}
+
+
 def exit_now(code: int) -> None:
     """Flush and leave without interpreter teardown.
 
