@@ -1,0 +1,73 @@
+"""tools/add_finished_runs.py: a finished run's small files are staged; checkpoints, big files and unfinished runs never."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from analysis.paths import ROOT
+
+TOOL = ROOT / "tools" / "add_finished_runs.py"
+ENV = {"GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t", "GIT_COMMITTER_EMAIL": "t@t",
+       "PATH": os.environ["PATH"]}
+
+
+def git(repo: Path, *args: str) -> str:
+    return subprocess.run(["git", "-C", str(repo), *args], check=True, capture_output=True, text=True, env=ENV).stdout
+
+
+def tool(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(TOOL), *args], capture_output=True, text=True, cwd=cwd, env=ENV)
+
+
+def run_folder(folder: Path, status: str | None) -> None:
+    folder.mkdir(parents=True)
+    for name in ("heap.csv", "trace.csv", "yade.log", "driver.log", "input.json", "params.json"):
+        (folder / name).write_text("x\n")
+    (folder / "checkpoint.yade.gz").write_bytes(b"\0" * 1000)
+    (folder / "heap.vtk").write_text("vtk\n")
+    if status is not None:
+        (folder / "result.json").write_text(json.dumps({"status": status}))
+
+
+def staged(repo: Path) -> set[str]:
+    return set(git(repo, "diff", "--cached", "--name-only").split())
+
+
+def test_only_the_small_files_of_finished_runs_are_staged(tmp_path: Path) -> None:
+    repo = tmp_path / "repo"
+    git(tmp_path, "init", "-q", str(repo))
+    study = repo / "results" / "study"
+    run_folder(study / "done", "ok")
+    run_folder(study / "failed", "failed")
+    run_folder(study / "running", None)  # no result yet
+    run_folder(study / "_superseded" / "done-20261221T000000Z", "ok")
+
+    dry = tool("results/study", "--dry-run", cwd=repo)
+    assert dry.returncode == 0, dry.stderr
+    assert staged(repo) == set()
+    cp = tool("results/study", cwd=repo)
+    assert cp.returncode == 0, cp.stderr
+    names = ("result.json", "heap.csv", "trace.csv", "yade.log", "driver.log", "input.json", "params.json")
+    assert staged(repo) == {f"results/study/done/{n}" for n in names}
+    assert "left out (not a run file): results/study/done/checkpoint.yade.gz" in cp.stdout
+    assert "1 finished runs, 7 files staged, 2 left out" in cp.stdout
+
+
+def test_a_file_over_5_mb_stops_it_with_nothing_staged(tmp_path: Path) -> None:
+    repo = tmp_path / "repo"
+    git(tmp_path, "init", "-q", str(repo))
+    run_folder(repo / "results" / "a", "ok")
+    run_folder(repo / "results" / "b", "ok")
+    with open(repo / "results" / "b" / "heap.csv", "wb") as fh:
+        fh.truncate(5 * 1024 * 1024 + 1)
+    cp = tool("results", cwd=repo)
+    assert cp.returncode == 1 and "results/b/heap.csv is 5.0 MB, over the 5 MB limit" in cp.stderr
+    assert "Traceback" not in cp.stderr and staged(repo) == set()
+
+
+def test_a_missing_folder_is_bad_input(tmp_path: Path) -> None:
+    cp = tool(str(tmp_path / "nowhere"), cwd=tmp_path)
+    assert cp.returncode == 2 and "error: results:" in cp.stderr and "Traceback" not in cp.stderr
