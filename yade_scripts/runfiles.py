@@ -106,7 +106,8 @@ def machine(cpuinfo: Path = Path("/proc/cpuinfo")) -> dict:
 
     ``{"cpu": "<model name> (family F, model M, stepping S)" or "unknown", "cores":
     os.cpu_count(), "avx512": bool or "unknown"}`` (the same seed and code gave other
-    heaps from t = 0.2 s on another machine: libm picks its code by the CPU's features).
+    heaps from t = 0.2 s on another machine, likely because libm picks its code by the
+    CPU's features: docs/speed.md).
     """
     fields: dict[str, str] = {}
     try:
