@@ -1,8 +1,8 @@
 """The per-run command's log: an earlier attempt whose checkpoint is gone is named, not passed over.
 
-Pure Python (``yade_scripts/repose.py`` loads YADE lazily); the message itself is written
-by a real run in ``tests/test_yade_repose.py``'s tiny heaps only when a folder lost its
-checkpoint, so the reading of the log is tested here on the log's own line format.
+Pure Python (``yade_scripts/repose.py`` loads YADE lazily): the reading of the log is
+tested on the log's own line format; ``main`` writes the message from it before a run
+without a checkpoint starts again (not run here: a real heap would be needed).
 """
 from __future__ import annotations
 

@@ -20,9 +20,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+from analysis.study.driver import SUPERSEDED
+
 RUN_FILES = ("result.json", "heap.csv", "trace.csv", "yade.log", "driver.log", "input.json", "params.json")
 MAX_BYTES = 5 * 1024 * 1024
-SUPERSEDED = "_superseded"
 
 
 def finished_runs(results: Path) -> list[Path]:
@@ -40,10 +41,10 @@ def finished_runs(results: Path) -> list[Path]:
     return out
 
 
-def plan(results: Path) -> tuple[list[Path], list[Path], list[Path]]:
-    """``(to_stage, too_big, left_out)``: the files of the finished runs, by what becomes of them."""
+def plan(runs: list[Path]) -> tuple[list[Path], list[Path], list[Path]]:
+    """``(to_stage, too_big, left_out)``: the files of the run folders ``runs``, by what becomes of them."""
     stage, big, other = [], [], []
-    for folder in finished_runs(results):
+    for folder in runs:
         for f in sorted(p for p in folder.iterdir() if p.is_file()):
             if f.name not in RUN_FILES:
                 other.append(f)  # checkpoints, heap.vtk, temporary files, anything unexpected
@@ -62,7 +63,8 @@ def main(argv: list[str] | None = None) -> int:
     if not a.results.is_dir():
         print(f"error: results: {a.results} is not a folder", file=sys.stderr)
         return 2
-    stage, big, other = plan(a.results)
+    runs = finished_runs(a.results)
+    stage, big, other = plan(runs)
     for f in other:
         print(f"left out (not a run file): {f}")
     if big:
@@ -78,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         if cp.returncode != 0:
             print(f"error: git add failed: {cp.stderr.strip()}", file=sys.stderr)
             return 2
-    print(f"{len(finished_runs(a.results))} finished runs, {len(stage)} files "
+    print(f"{len(runs)} finished runs, {len(stage)} files "
           f"{'to stage' if a.dry_run else 'staged'}, {len(other)} left out")
     return 0
 
