@@ -13,6 +13,7 @@ from pathlib import Path
 import pandas as pd
 
 from analysis.report.markdown import md_table, shown_path
+from analysis.study.driver import SUPERSEDED
 from analysis.study.stages.common import STAGES
 
 __all__ = ["NOT_RECORDED", "REPORTED_FOLDERS", "run_commits", "provenance_section"]
@@ -48,7 +49,7 @@ def run_commits(results: Path) -> pd.DataFrame:
     counts: Counter[tuple[str, str]] = Counter()
     for path in sorted(Path(results).rglob("result.json")):
         rel = path.relative_to(results)
-        if rel.parts[0] not in REPORTED_FOLDERS or "_superseded" in rel.parts:
+        if rel.parts[0] not in REPORTED_FOLDERS or SUPERSEDED in rel.parts:
             continue
         try:
             prov = json.loads(path.read_text(encoding="utf-8")).get("provenance")
