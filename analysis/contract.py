@@ -135,7 +135,7 @@ RESULT_COLUMNS: tuple[str, ...] = (
     "stop_reason", "angle_height_deg", "angle_profile_deg", "angle_top5_deg", "heap_height_mm",
     "heap_height_top5_mm", "grains_generated",
     "grains_on_chassis", "grains_removed", "simulated_time_s", "steps", "time_step_s", "wall_time_s",
-    "peak_memory_mb", "profile", "yade_version", "cpu_time_s", "rolling_fix_cpu_s")
+    "peak_memory_mb", "profile", "yade_version", "cpu_time_s", "rolling_fix_cpu_s", "profile_effective")
 RESPONSE: str = "angle_height_deg"  # the paper's Eq. (1) angle [deg], the study's response
 
 

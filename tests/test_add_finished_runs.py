@@ -71,3 +71,58 @@ def test_a_file_over_5_mb_stops_it_with_nothing_staged(tmp_path: Path) -> None:
 def test_a_missing_folder_is_bad_input(tmp_path: Path) -> None:
     cp = tool(str(tmp_path / "nowhere"), cwd=tmp_path)
     assert cp.returncode == 2 and "error: results:" in cp.stderr and "Traceback" not in cp.stderr
+
+
+def in_flight_folder(folder: Path) -> None:
+    """A run folder between two stretches of work: compact state, checkpoint, logs and echoes."""
+    folder.mkdir(parents=True)
+    for name in ("yade.log", "driver.log", "input.json", "params.json"):
+        (folder / name).write_text("x\n")
+    (folder / "state.npz").write_bytes(b"PK" + b"\0" * 500)
+    (folder / "checkpoint.yade.gz").write_bytes(b"\0" * 1000)
+    (folder / ".tmp.123.state.npz").write_bytes(b"\0" * 10)
+
+
+def test_in_flight_compact_states_are_staged_and_dropped_once_finished(tmp_path: Path) -> None:
+    repo = tmp_path / "repo"
+    git(tmp_path, "init", "-q", str(repo))
+    study = repo / "results" / "study"
+    in_flight_folder(study / "a")
+    in_flight_folder(study / "b")
+    in_flight_folder(study / "_superseded" / "c-20261221T000000Z")
+    # End of a stretch of work: every in-flight run's compact state and small files, never a checkpoint.
+    cp = tool("results/study", cwd=repo)
+    assert cp.returncode == 0, cp.stderr
+    small = ("state.npz", "yade.log", "driver.log", "input.json", "params.json")
+    assert staged(repo) == {f"results/study/{r}/{n}" for r in "ab" for n in small}
+    assert "staged (in flight): results/study/a/state.npz" in cp.stdout
+    assert "0 finished runs" in cp.stdout and "2 runs in flight, 10 of their files staged" in cp.stdout
+    git(repo, "commit", "-q", "-m", "stretch 1")
+    # Next stretch: run a finishes (repose.py deletes its state.npz and writes result.json); b goes on.
+    (study / "a" / "state.npz").unlink()
+    (study / "a" / "checkpoint.yade.gz").unlink()
+    for name in ("result.json", "heap.csv", "trace.csv"):
+        (study / "a" / name).write_text(json.dumps({"status": "ok"}) if name == "result.json" else "x\n")
+    (study / "b" / "state.npz").write_bytes(b"PK" + b"\1" * 500)  # overwritten by the next checkpoint
+    dry = tool("results/study", "--dry-run", cwd=repo)
+    assert dry.returncode == 0 and staged(repo) == set()
+    assert "would remove from the index (run finished): results/study/a/state.npz" in dry.stdout
+    cp = tool("results/study", cwd=repo)
+    assert cp.returncode == 0, cp.stderr
+    status = git(repo, "status", "--porcelain").splitlines()
+    assert "D  results/study/a/state.npz" in status and "M  results/study/b/state.npz" in status
+    assert {f"A  results/study/a/{n}" for n in ("result.json", "heap.csv", "trace.csv")} <= set(status)
+    assert not any("checkpoint" in line or ".tmp." in line for line in status if not line.startswith("??"))
+    assert "1 compact states of finished runs removed from the index" in cp.stdout
+
+
+def test_an_in_flight_file_over_5_mb_stops_it_with_nothing_staged(tmp_path: Path) -> None:
+    repo = tmp_path / "repo"
+    git(tmp_path, "init", "-q", str(repo))
+    run_folder(repo / "results" / "done", "ok")
+    in_flight_folder(repo / "results" / "big")
+    with open(repo / "results" / "big" / "state.npz", "wb") as fh:
+        fh.truncate(5 * 1024 * 1024 + 1)
+    cp = tool("results", cwd=repo)
+    assert cp.returncode == 1 and "results/big/state.npz is 5.0 MB, over the 5 MB limit" in cp.stderr
+    assert staged(repo) == set()

@@ -35,19 +35,30 @@ def copy_finished(src: Path, folder: Path) -> list[str]:
     return done
 
 
-def run_committed(folder: Path, monkeypatch) -> driver.DesignResult:
-    """The driver on ``folder`` with the options its runs were made with; nothing may run."""
+def run_committed(folder: Path, monkeypatch, as_made: bool = False) -> driver.DesignResult:
+    """The driver on ``folder`` with the options its runs were made with; nothing may run.
+
+    ``as_made``: also give, as overrides, the settings whose profile value has changed since
+    (the time step fraction and the rest threshold of the runs before the quinoa-quinoa fix),
+    so that the rows ask for exactly the runs the folders hold.
+    """
     # Each row's input.json is the design row plus the options.
     first = json.loads(next(folder.glob("*/input.json")).read_text())
     overrides = {k: v for k, v in first.items() if k not in contract.FACTORS and k not in ("profile", "seed")}
+    if as_made:
+        echo = json.loads(next(folder.glob("*/result.json")).read_text())["params"]
+        today = contract.PROFILES[first["profile"]]
+        overrides |= {k: echo[k] for k in contract.SETTINGS
+                      if k not in overrides and k != "seed" and k in echo and echo[k] != today.get(k)}
     options = driver.RunOptions(profile=first["profile"], overrides=overrides, workers=1)
     monkeypatch.setenv(driver.COMMAND_ENV, "false")  # anything that runs would fail
     return driver.run_design(folder / "design.csv", folder, options, stream=open("/dev/null", "w"))
 
 
 def test_the_driver_skips_a_committed_run_folder_as_complete(tmp_path: Path, monkeypatch) -> None:
-    # Runs made under today's model (issue 18's rolling model, the fast-against-paper comparison).
-    src = RESULTS / "profile_check" / "profile" / "fast"
+    # Runs of issue 18's rolling model (the fast-against-paper comparison), asked for with the
+    # settings they were made with (0.20 T_R, rest at 1e-4: today's profile differs).
+    src = RESULTS / "profile_check_old_model" / "profile" / "fast"
     folder = tmp_path / "fast"
     folder.mkdir()
     done = copy_finished(src, folder)
@@ -60,7 +71,7 @@ def test_the_driver_skips_a_committed_run_folder_as_complete(tmp_path: Path, mon
     one.write_text(json.dumps(result, indent=1))
     before = snapshot(folder)
 
-    out = run_committed(folder, monkeypatch)
+    out = run_committed(folder, monkeypatch, as_made=True)
 
     assert (out.ran, out.skipped, out.failed) == (0, len(done), {})
     assert (out.responses["status"] == "ok").all()
@@ -89,6 +100,21 @@ def test_runs_of_the_rolling_model_before_issue_18_are_not_taken_for_todays(stag
     assert out.skipped == 0 and len(out.failed) == len(pd.read_csv(src / "design.csv"))
     kept = [p for p in folder.rglob("result.json")]
     assert len(kept) == len(pd.read_csv(src / "design.csv"))  # every old result is still there
+
+
+def test_runs_before_the_quinoa_quinoa_fix_are_not_taken_for_todays(tmp_path: Path, monkeypatch) -> None:
+    # The profile comparison ran at 0.20 T_R and a rest threshold of 1e-4; today's profiles run
+    # 0.25 T_R and 1e-3 (with the quinoa-quinoa rolling fix): the same design rows asked with
+    # today's options are other runs, never skipped as finished, and the old folders are kept aside.
+    src = RESULTS / "profile_check_old_model" / "profile" / "fast"
+    folder = tmp_path / "fast"
+    folder.mkdir()
+    done = copy_finished(src, folder)[:3]
+    design = pd.read_csv(folder / "design.csv")
+    design[design["run_id"].isin(done)].to_csv(folder / "design.csv", index=False)
+    out = run_committed(folder, monkeypatch)
+    assert out.skipped == 0 and len(out.failed) == len(done)
+    assert len(list(folder.rglob("result.json"))) >= len(done)  # every old result is still there
 
 
 def test_the_committed_calibration_resumes_as_finished(tmp_path: Path, monkeypatch, capsys) -> None:

@@ -320,3 +320,19 @@ def test_run_script_kills_the_process_group_at_its_time_limit(tmp_path: Path) ->
     time.sleep(3.5)
     assert not marker.exists()
     assert driver.run_script(["sh", "-c", "echo out; echo err >&2; exit 3"]).returncode == 3
+
+
+@pytest.mark.parametrize("saved", [driver.CHECKPOINT, driver.COMPACT_STATE])
+def test_a_saved_state_without_its_echo_is_not_taken_for_the_row(tmp_path: Path, saved: str) -> None:
+    # A checkpoint or compact state (state.npz, what git holds of an in-flight run) with no
+    # params.json beside it cannot be told apart from another run's: stale, never resumed as
+    # this row's; with this row's echo it is the row's own unfinished run.
+    from analysis import contract
+
+    resolved = contract.resolve(dict(contract.middle_levels(), profile="tiny"))
+    folder = tmp_path / "run"
+    folder.mkdir()
+    (folder / saved).write_bytes(b"state")
+    assert driver.folder_state(folder, resolved) == "stale"
+    (folder / "params.json").write_text(json.dumps({"params": resolved}))
+    assert driver.folder_state(folder, resolved) == "run"

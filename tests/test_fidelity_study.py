@@ -251,3 +251,11 @@ def test_pass_share_is_the_pla_pass_cpu_over_the_run_cpu_per_group() -> None:
     assert share.loc["fast", ["median", "min", "max"]].tolist() == pytest.approx([0.10, 0.10, 0.10])
     assert fidelity.pass_share(t.drop(columns="rolling_fix_cpu_s"), "profile").empty
     assert fidelity.pass_share(t, "modulus").empty  # no run of that study
+
+
+def test_run_rows_show_the_effective_profile_and_fall_back_for_old_runs() -> None:
+    """Issue 32: a `fast` run with `mid`'s moduli records profile `fast`; the table shows `mid`."""
+    t = pd.DataFrame({"study": "profile", "status": "ok", "run_id": ["a", "b", "c"],
+                      "profile": ["fast", "fast", "fast"], "profile_effective": ["mid", np.nan, "fast"]})
+    assert fidelity.run_rows(t, "profile")["profile"].tolist() == ["mid", "fast", "fast"]
+    assert fidelity.run_rows(t.drop(columns="profile_effective"), "profile")["profile"].tolist() == ["fast"] * 3

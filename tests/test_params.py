@@ -9,10 +9,11 @@ from tests.yaderun import MIDDLE
 
 
 def test_factors_only_resolves_to_the_default_profile() -> None:
-    """No profile given: DEFAULT_PROFILE (`mid`, set by issue 18's comparison), the paper's geometry."""
+    """No profile given: DEFAULT_PROFILE, the paper's geometry, its moduli and the paper's 25 % time step."""
     p = P.resolve(dict(MIDDLE))
-    assert p["profile"] == P.DEFAULT_PROFILE == "mid" and p["n_grains"] == 7000
-    assert p["young_quinoa"] == 20e6 and p["young_pla"] == 120e6
+    assert p["profile"] == P.DEFAULT_PROFILE and p["n_grains"] == 7000
+    assert p["young_quinoa"] == P.PROFILES[P.DEFAULT_PROFILE]["young_quinoa"]
+    assert p["timestep_fraction"] == 0.25
     assert p["chassis_diameter"] == 0.05 and p["outlet_diameter"] == 0.01 and p["outlet_height"] == 0.05
     assert set(p) == set(P.SPECS) | {"profile"}
 
@@ -94,3 +95,35 @@ def test_grain_spheres_outside_the_allowed_values_is_named(n, fragment: str) -> 
     with pytest.raises(P.ParamError) as exc:
         P.resolve(dict(MIDDLE, grain_spheres=n))
     assert "grain_spheres" in str(exc.value) and fragment in str(exc.value)
+
+
+def test_effective_profile_names_the_physics_a_run_had() -> None:
+    """A `fast` run with `mid`'s moduli is `mid` (issue 32: the profile check's runs); an odd one is custom."""
+    mid = {k: P.PROFILES["mid"][k] for k in ("young_quinoa", "young_pla")}
+    run = P.resolve(dict(MIDDLE, profile="fast", **mid, **P.REDUCED_HEAP, seed=7, max_time_s=3.0))
+    assert P.effective_profile(run) == "mid"
+    assert P.profile_overrides(run) == {**mid, **P.REDUCED_HEAP, "max_time_s": 3.0}  # seed is no override
+    for name in P.PROFILES:  # every profile is itself, whatever its seed, size and geometry
+        assert P.effective_profile(P.resolve(dict(MIDDLE, profile=name, seed=9, n_grains=50))) == name
+        assert P.profile_overrides(P.resolve(dict(MIDDLE, profile=name, seed=9))) == {}
+    odd = P.resolve(dict(MIDDLE, profile="fast", young_quinoa=3.3e6))
+    assert P.effective_profile(odd) == "custom" and P.profile_overrides(odd) == {"young_quinoa": 3.3e6}
+    assert P.effective_profile(P.resolve(dict(MIDDLE, profile="mid", rolling_stability=0.2))) == "custom"
+    # the factors A-H are the design's, not a profile's
+    assert P.effective_profile(P.resolve(dict(MIDDLE, profile="mid", mu_s_qq=0.9))) == "mid"
+
+
+def test_effective_profile_of_an_echo_without_a_later_setting() -> None:
+    p = P.resolve(dict(MIDDLE, profile="fast"))
+    assert P.effective_profile({k: v for k, v in p.items() if k != "grain_spheres"}) == "fast"  # legacy 6
+    assert P.effective_profile({k: v for k, v in p.items() if k != "rolling_stability"}) == "custom"
+
+
+def test_a_parameter_file_that_is_not_utf8_is_a_param_error(tmp_path) -> None:
+    f = tmp_path / "latin1.json"
+    f.write_bytes('{"mu_s_qq": 0.47, "note": "gr\u00e4in"}'.encode("latin-1"))
+    with pytest.raises(P.ParamError, match="not UTF-8") as exc:
+        P.read_file(f)
+    assert str(f) in str(exc.value)
+    with pytest.raises(P.ParamError, match="cannot be read"):
+        P.read_file(tmp_path)  # a directory

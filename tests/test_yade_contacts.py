@@ -1,8 +1,8 @@
 """Contact checks against theory, with the very functors, materials and fixes of the study.
 
 Real YADE runs (Debian's yade 2023.02a) at the paper's moduli (E = 390 / 2350 MPa) and
-time step (0.20 T_R), the rolling checks at `fast`'s too; each scene is one or two bodies
-and takes seconds.
+time step (0.25 T_R, the paper's repose model), the rolling checks at `fast`'s and `mid`'s
+too; each scene is one or two bodies and takes seconds.
 """
 from __future__ import annotations
 
@@ -99,6 +99,34 @@ def test_oblique_impact_on_pla_takes_the_constant_torque_spin(profile: str, body
     assert res["contact_steps"] >= 10
 
 
+@pytest.mark.parametrize("profile", ["fast", "mid", "paper"])
+@pytest.mark.parametrize("v", [0.1, 0.3, 1.0])
+def test_grain_on_grain_impact_takes_the_constant_torque_spin(profile: str, v: float) -> None:
+    # A clump hits a fixed clump head-on at 45 deg, sliding friction 0, spin 1000 v rad/s (the
+    # loss stays partial: ~290 v rad/s).  The spin lost must be mu_r R_arm J_n / I, also in the
+    # last steps of the bounce, where Mindlin clips the damped normal force to 0 and skips its
+    # cap: Model.fix_rolling sets those moments to 0 (EDEM's torque there).  Measured
+    # 0.982-1.004 over these nine cases; tolerance 3 %, as for the impact on PLA.
+    res = check("impact", "--body", "clump", "--target", "grain", "--v", str(v), "--omega", str(1000 * v),
+                "--mu-r", "0.12", profile=profile)
+    assert res["predicted_spin_loss"] < 0.5 * res["omega0"]
+    assert res["ratio"] == pytest.approx(1.0, abs=0.03), res
+    assert res["contact_steps"] >= 10
+
+
+def test_grain_on_grain_impact_without_the_pass_loses_too_much_spin() -> None:
+    # The same check catches the defect it guards against: with no rolling pass (period
+    # 10^6 steps: never within the impact) the uncapped spring at zero normal force takes
+    # 11 times the constant torque's spin loss (measured, `mid`, 0.1 m/s); a pass every second
+    # step still 1.3-1.4 times (docs/model.md "Rolling").
+    res = check("impact", "--body", "clump", "--target", "grain", "--v", "0.1", "--omega", "100",
+                "--mu-r", "0.12", "--fix-period", "1000000", profile="mid")
+    assert res["ratio"] > 2.0, res
+    every_2 = check("impact", "--body", "clump", "--target", "grain", "--v", "0.1", "--omega", "100",
+                    "--mu-r", "0.12", "--fix-period", "2", profile="mid")
+    assert every_2["ratio"] > 1.15, every_2
+
+
 @pytest.mark.parametrize("body", ["sphere", "clump"])
 def test_oblique_impact_at_the_corner_where_a_new_contact_borrows_the_wrong_cap(body: str) -> None:
     # mu_r,qq = 0.19, mu_r,qp = 0.03 (Table 2's extremes): a new facet contact starts with
@@ -128,13 +156,16 @@ def test_sphere_on_a_slope_holds_below_its_rolling_angle_and_rolls_above(profile
 
 @pytest.mark.parametrize("qq,qp", [(0.05, 0.19), (0.19, 0.05), (0.12, 0.0)])
 def test_pla_rolling_cap_is_in_force_from_the_first_step(qq: float, qp: float) -> None:
-    # A sphere dropped spinning onto PLA: in every step of the contact, the first included, the
-    # moment the grain felt is at most the quinoa-PLA cap mu_r_qp R_arm |F_n| (the Ip2 gives the
-    # quinoa-quinoa cap, 1.5 times, to a new facet contact; the fix after the interaction loop
-    # cuts it back in the same step), and every contact carries the quinoa-PLA cap.
+    # A sphere dropped spinning onto PLA at 200 rad/s: in every step of the contact, the first
+    # included, the moment the grain felt is the quinoa-PLA cap mu_r_qp R_arm |F_n| -- at most,
+    # and reached: the spin turns the stiff spring past the cap within a step.  The Ip2 gives a
+    # new facet contact 1.5 times the quinoa-quinoa cap (0.39 of its own at qq 0.05 / qp 0.19);
+    # the pass after the interaction loop recomputes that first step's moment with the right cap.
     res = check("first", "--mu-r-qq", str(qq), "--mu-r-qp", str(qp))
     assert res["steps"] >= 5
     assert res["first_ratio"] <= 1.0 + 1e-9 and res["max_ratio"] <= 1.0 + 1e-9, res
+    if qp > 0.0:
+        assert res["first_ratio"] == pytest.approx(1.0, abs=1e-9), res
     assert res["caps"] == [pytest.approx(res["cap_qp"])]
     if qp == 0.0:
         assert res["spin_change"] == pytest.approx(0.0, abs=1e-6)  # no rolling moment on PLA at all

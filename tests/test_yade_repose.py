@@ -71,7 +71,7 @@ def test_tiny_heap_writes_the_contract(tiny_run: Path, tmp_path: Path) -> None:
     assert res["grains_generated"] == res["params"]["n_grains"]
     assert res["grains_on_chassis"] + res["grains_removed"] == res["grains_generated"]
     assert res["grains_on_chassis"] > 50
-    assert res["time_step_s"] == pytest.approx(0.20 * res["rayleigh_time_step_s"])
+    assert res["time_step_s"] == pytest.approx(0.25 * res["rayleigh_time_step_s"])  # the paper's repose model
     echo = json.loads((tiny_run / "params.json").read_text())
     assert echo["params"] == res["params"] and echo["units"]["young_quinoa"] == "Pa"
     assert all(res["params"][k] == v for k, v in MIDDLE.items())

@@ -1,13 +1,20 @@
-"""Stage the small files of every finished run under a results folder for a commit.
+"""Stage the small files of every finished run under a results folder for a commit, and every
+in-flight run's compact state.
 
     .venv/bin/python tools/add_finished_runs.py results/calibrated_point [--dry-run]
 
 A run is finished when its folder holds ``result.json`` with status ``ok``. Of such a
 folder it stages the files a finished run commits (:data:`RUN_FILES`), never a checkpoint
 and never a file over :data:`MAX_BYTES` (the project's results rules: docs/development.md,
-"Results hygiene"). Superseded folders and unfinished runs are left alone. Any other file
-in a finished folder is named and left unstaged. Nothing is committed: ``git commit`` is
-yours, with the regenerated tables beside it.
+"Results hygiene"). Any other file in a finished folder is named and left unstaged.
+
+A run is in flight when its folder holds ``state.npz`` (the compact state,
+``yade_scripts/compact.py``) and no ok ``result.json``: of it the compact state and the small
+files beside it (:data:`IN_FLIGHT_FILES`) are staged, so that a new machine continues the run
+from what git holds; never its checkpoint. A finished run whose ``state.npz`` is still
+tracked gets that file's removal staged (``git rm --cached``; ``repose.py`` deletes it when the
+run ends ok). Superseded folders and failed runs without a compact state are left alone.
+Nothing is committed: ``git commit`` is yours, with the regenerated tables beside it.
 
 Exit status: 0 staged (or nothing to stage); 1 a file over the limit (nothing staged);
 2 bad input.
@@ -23,22 +30,49 @@ from pathlib import Path
 from analysis.study.driver import SUPERSEDED
 
 RUN_FILES = ("result.json", "heap.csv", "trace.csv", "yade.log", "driver.log", "input.json", "params.json")
+COMPACT_STATE = "state.npz"  # yade_scripts/repose.py STATE
+# Of an in-flight run: its compact state and the small files beside it (logs, echoes).
+IN_FLIGHT_FILES = (COMPACT_STATE, "trace.csv", "yade.log", "driver.log", "input.json", "params.json")
 MAX_BYTES = 5 * 1024 * 1024
+
+
+def _ok(result: Path) -> bool:
+    try:
+        return json.loads(result.read_text(encoding="utf-8")).get("status") == "ok"
+    except (OSError, ValueError, AttributeError):
+        return False  # missing, half-written or foreign: not a finished run
 
 
 def finished_runs(results: Path) -> list[Path]:
     """Run folders under ``results`` whose ``result.json`` says status ok, sorted; superseded ones left out."""
-    out = []
-    for path in sorted(results.rglob("result.json")):
-        if SUPERSEDED in path.relative_to(results).parts:
-            continue
-        try:
-            ok = json.loads(path.read_text(encoding="utf-8")).get("status") == "ok"
-        except (OSError, ValueError, AttributeError):
-            ok = False  # a half-written or foreign file: not a finished run
-        if ok:
-            out.append(path.parent)
-    return out
+    return [path.parent for path in sorted(results.rglob("result.json"))
+            if SUPERSEDED not in path.relative_to(results).parts and _ok(path)]
+
+
+def in_flight_runs(results: Path) -> list[Path]:
+    """Run folders under ``results`` with a compact state and no ok ``result.json``, sorted; superseded left out."""
+    return [path.parent for path in sorted(results.rglob(COMPACT_STATE))
+            if SUPERSEDED not in path.relative_to(results).parts and not _ok(path.parent / "result.json")]
+
+
+def in_flight_plan(runs: list[Path]) -> tuple[list[Path], list[Path]]:
+    """``(to_stage, too_big)``: the compact states and small files of the in-flight run folders ``runs``."""
+    stage, big = [], []
+    for folder in runs:
+        for f in (folder / n for n in IN_FLIGHT_FILES):
+            if f.is_file():
+                (big if f.stat().st_size > MAX_BYTES else stage).append(f)
+    return stage, big
+
+
+def tracked_states_of_finished(results: Path, finished: list[Path]) -> list[Path]:
+    """The ``state.npz`` files git still tracks in the finished run folders ``finished``."""
+    cp = subprocess.run(["git", "-C", str(results), "ls-files", "-z", "--", "."], capture_output=True, text=True)
+    if cp.returncode != 0:
+        return []
+    done = {f.resolve() for f in finished}
+    return sorted(results / rel for rel in cp.stdout.split("\0")
+                  if rel and Path(rel).name == COMPACT_STATE and (results / rel).parent.resolve() in done)
 
 
 def plan(runs: list[Path]) -> tuple[list[Path], list[Path], list[Path]]:
@@ -65,23 +99,37 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     runs = finished_runs(a.results)
     stage, big, other = plan(runs)
+    flying = in_flight_runs(a.results)
+    fly_stage, fly_big = in_flight_plan(flying)
+    drop = tracked_states_of_finished(a.results, runs)
     for f in other:
         print(f"left out (not a run file): {f}")
-    if big:
-        for f in big:
+    if big or fly_big:
+        for f in big + fly_big:
             print(f"error: {f} is {f.stat().st_size / 2**20:.1f} MB, over the {MAX_BYTES // 2**20} MB limit; "
                   "nothing staged", file=sys.stderr)
         return 1
+    verb = "would stage" if a.dry_run else "staged"
     for f in stage:
-        print(f"{'would stage' if a.dry_run else 'staged'}: {f}")
-    if stage and not a.dry_run:
-        cp = subprocess.run(["git", "-C", str(a.results), "add", "--", *[str(f.resolve()) for f in stage]],
-                            capture_output=True, text=True)
-        if cp.returncode != 0:
-            print(f"error: git add failed: {cp.stderr.strip()}", file=sys.stderr)
-            return 2
+        print(f"{verb}: {f}")
+    for f in fly_stage:
+        print(f"{verb} (in flight): {f}")
+    for f in drop:
+        print(f"{'would remove' if a.dry_run else 'removed'} from the index (run finished): {f}")
+    if not a.dry_run:
+        untrack = ["rm", "--cached", "-q", "--ignore-unmatch", "--"]
+        for cmd, files in ((["add", "--"], stage + fly_stage), (untrack, drop)):
+            if not files:
+                continue
+            cp = subprocess.run(["git", "-C", str(a.results), *cmd, *[str(f.resolve()) for f in files]],
+                                capture_output=True, text=True)
+            if cp.returncode != 0:
+                print(f"error: git {cmd[0]} failed: {cp.stderr.strip()}", file=sys.stderr)
+                return 2
     print(f"{len(runs)} finished runs, {len(stage)} files "
-          f"{'to stage' if a.dry_run else 'staged'}, {len(other)} left out")
+          f"{'to stage' if a.dry_run else 'staged'}, {len(other)} left out; {len(flying)} runs in flight, "
+          f"{len(fly_stage)} of their files {'to stage' if a.dry_run else 'staged'}; {len(drop)} compact states "
+          f"of finished runs {'to remove' if a.dry_run else 'removed'} from the index")
     return 0
 
 

@@ -99,6 +99,12 @@ SETTINGS: dict[str, Spec] = {
     "rest_window_s": Spec("s", 0.0, INF, lo_open=True, doc="rest must hold this long"),
     "max_time_s": Spec("s", 0.0, INF, lo_open=True, doc="safety net on simulated time"),
     "checkpoint_interval_s": Spec("s", 0.0, INF, lo_open=True, doc="simulated time between checkpoints"),
+    "rolling_model": Spec("1", 0, 2, integer=True,
+                          doc="rolling resistance: 0 the study's (a spring on the grains' relative rotation "
+                              "capped at mu_r R_arm |F_n|, R_arm the grain's mean arm); 1 the same capped with "
+                              "each contact's own arm; 2 EDEM's standard rolling friction (a constant torque "
+                              "against each grain's own rotation, its own arm). 1 and 2 are measured against 0 "
+                              "(docs/model.md \"Rolling\")", legacy=0),
     "rolling_fix_period": Spec("steps", 1, 10**6, integer=True,
                                doc="steps between corrections of new quinoa-PLA rolling caps (1: every "
                                    "contact has its own cap from its first step)"),
@@ -124,7 +130,9 @@ _PAPER: dict[str, Any] = {
     "grain_width": 1.7e-3,
     "grain_thickness": 1.1e-3,
     "grain_spheres": 6,                # paper's model grain: six spheres on the rim
-    "timestep_fraction": 0.20,         # paper: 20 % (Simulation parameters) / 25 % (repose model)
+    # The paper's repose model: 25 % of the Rayleigh step (its general settings say 20 %); the
+    # contact checks against theory hold at 25 % (tests/test_yade_contacts.py, docs/model.md).
+    "timestep_fraction": 0.25,
     "chassis_diameter": 50e-3,
     "outlet_diameter": 10e-3,
     "outlet_height": 50e-3,
@@ -138,10 +146,14 @@ _PAPER: dict[str, Any] = {
     "full_heap_window_s": 0.2,
     # The stiffest rolling spring the step allows, with margin: omega dt = 0.3 (docs/model.md "Rolling").
     "rolling_stability": 0.3,
-    "ke_threshold": 1e-4,
+    # Rest: the largest of 3e-3..1e-4 keeping apex within 0.05 deg, flank within 0.3 deg of final on both full-size
+    # `mid` traces (calibrated_point paper_s1/s2): at 1e-3 apex <= 0.0002 deg, flank <= 0.28 deg (1.5e-3: 0.66),
+    # wall saved 10.4 % / 5.8 %. `.venv/bin/python benchmarks/rest_threshold.py` (results/rest_threshold/).
+    "ke_threshold": 1e-3,
     "rest_window_s": 0.05,
     "max_time_s": 12.0,
     "checkpoint_interval_s": 0.05,
+    "rolling_model": 0,
     "rolling_fix_period": 1,
 }
 
@@ -162,7 +174,7 @@ _TINY: dict[str, Any] = _PAPER | {
 # `fast`: the paper's geometry, grains and contact inputs with the savings that leave the
 # angle where it is (benchmarks/fidelity.py measures each; README "Speed"): soft grains
 # (E = 2 / 12 MPa, the paper's quinoa:PLA ratio kept near 6).  The time step stays at
-# 0.20 T_R: at 0.35 fewer grains stayed on a small chassis, at 0.50 a heap blew apart.
+# 0.25 T_R: at 0.35 fewer grains stayed on a small chassis, at 0.50 a heap blew apart.
 _FAST: dict[str, Any] = _PAPER | {
     "young_quinoa": 2e6,
     "young_pla": 12e6,
@@ -184,14 +196,15 @@ PROFILES: dict[str, dict[str, Any]] = {"paper": _PAPER, "fast": _FAST, "mid": _M
 # the full 50 mm drop a 20 mm chassis holds no heap at the low point (4 of 975 grains stayed).
 REDUCED_HEAP: dict[str, Any] = {"chassis_diameter": 0.02, "outlet_height": 0.01,
                                 "funnel_top_diameter": 0.024, "n_grains": 600}
-# `mid`, by issue 18's rule (analysis.study.fidelity.choose_profile: the cheapest profile whose
-# mean paired difference to `paper` is within +-1 deg at both design points), from the comparison
-# committed in results/profile_check (benchmarks/fidelity.py --study profile --out
-# results/profile_check --target-ci 1; 24 seed pairs a point, reduced heap, apex angle): `mid` minus
-# `paper` -0.62 +- 0.78 deg at the low point, -0.73 +- 0.92 deg at the high point (95 % t
-# intervals); `fast` fails it (-2.19 +- 0.82, -1.46 +- 0.77).  `mid` reads about 0.7 deg low; the
-# report states it.  tests/test_fidelity_study.py holds this constant to the committed verdict.
-DEFAULT_PROFILE = "mid"
+# `paper` until the comparison on the fixed model decides (issue 32).  The rule
+# (analysis.study.fidelity.choose_profile): the cheapest profile whose mean paired difference to
+# `paper` is within +-1 deg at both design points (benchmarks/fidelity.py --study profile --out
+# results/profile_check --target-ci 1; reduced heap, apex angle, >= 24 seed pairs a point).  On the
+# model before the quinoa-quinoa rolling fix it chose `mid` (results/profile_check_old_model: `mid`
+# minus `paper` -0.62 +- 0.78 / -0.73 +- 0.92 deg at the low / high point, `fast` -2.19 +- 0.82 /
+# -1.46 +- 0.77), but the defect differed between profiles, so that choice does not carry over.
+# tests/test_fidelity_study.py holds this constant to the committed verdict.
+DEFAULT_PROFILE = "paper"
 
 
 class ParamError(ValueError):
@@ -206,6 +219,10 @@ def read_file(path: str | Path) -> dict[str, Any]:
         raise ParamError(f"parameter file {path} does not exist")
     except json.JSONDecodeError as exc:
         raise ParamError(f"parameter file {path} is not valid JSON: {exc}")
+    except UnicodeDecodeError as exc:
+        raise ParamError(f"parameter file {path} is not UTF-8 text (byte {exc.start}: {exc.reason})")
+    except OSError as exc:
+        raise ParamError(f"parameter file {path} cannot be read: {exc.strerror or exc}")
     if not isinstance(raw, dict):
         raise ParamError("parameter file must hold a JSON object of key: value")
     return raw
@@ -264,6 +281,49 @@ def same_run(echo: Any, resolved: dict[str, Any]) -> bool:
         elif SPECS.get(key) is None or SPECS[key].legacy is None or SPECS[key].legacy != value:
             return False
     return True
+
+
+# Settings that do not tell one profile from another: a run's seed, its size and the reduced
+# heap's geometry (REDUCED_HEAP), and bookkeeping. Every other setting is physics.
+NOT_PROFILE_PHYSICS = frozenset({"seed", "checkpoint_interval_s", "max_time_s"} | set(REDUCED_HEAP))
+PROFILE_PHYSICS: tuple[str, ...] = tuple(k for k in SETTINGS if k not in NOT_PROFILE_PHYSICS)
+
+
+def _equal(a: Any, b: Any) -> bool:
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return math.isclose(a, b, rel_tol=1e-12, abs_tol=0.0)
+    return a == b
+
+
+def profile_overrides(p: dict[str, Any]) -> dict[str, Any]:
+    """The settings of resolved parameters ``p`` that differ from its named profile's (seed aside).
+
+    A setting missing from ``p`` (an echo older than the setting) counts as its ``legacy``
+    value; one without a legacy value is left out.
+    """
+    base = PROFILES.get(p.get("profile"), {})
+    out = {}
+    for key, spec in SETTINGS.items():
+        value = p.get(key, spec.legacy)
+        if key != "seed" and value is not None and key in base and not _equal(value, base[key]):
+            out[key] = value
+    return out
+
+
+def effective_profile(p: dict[str, Any]) -> str:
+    """The profile whose physics settings (:data:`PROFILE_PHYSICS`) equal those of ``p``, else ``"custom"``.
+
+    ``p`` are resolved parameters (a run's echo); its named profile wins a tie. E.g. a
+    ``fast`` run with ``mid``'s moduli is ``mid``; the reduced heap's geometry, ``n_grains``,
+    ``seed`` and bookkeeping do not count. A setting missing from ``p`` counts as its
+    ``legacy`` value (none: no profile matches).
+    """
+    values = {k: p.get(k, SETTINGS[k].legacy) for k in PROFILE_PHYSICS}
+    named = p.get("profile")
+    for name in sorted(PROFILES, key=lambda n: n != named):
+        if all(values[k] is not None and _equal(values[k], PROFILES[name][k]) for k in PROFILE_PHYSICS):
+            return name
+    return "custom"
 
 
 def _check(key: str, value: Any, spec: Spec) -> float | int:

@@ -2,19 +2,29 @@
 
 Usage (module form of yade: opens no network port)::
 
-    /usr/bin/python3 yade_scripts/repose.py PARAMS.json OUTDIR
+    /usr/bin/python3 yade_scripts/repose.py PARAMS.json OUTDIR [--allow-model-change]
 
 PARAMS.json gives the eight Table-2 factors and optionally a ``profile`` and
 overrides of its settings (``yade_scripts/params.py`` lists every key with unit
 and range).  OUTDIR receives ``params.json`` (the resolved inputs with units),
-``result.json``, ``heap.csv``, ``heap.vtk``, ``trace.csv`` and ``yade.log``.  A checkpoint is
-saved every ``checkpoint_interval_s`` of simulated time; started again on the
-same OUTDIR the run resumes from it; without one it starts again from t = 0, and
-``yade.log`` first names what an earlier attempt there had reached.  A finished run is
-never overwritten.
+``result.json``, ``heap.csv``, ``heap.vtk``, ``trace.csv`` and ``yade.log``.  A checkpoint
+(YADE's, ``checkpoint.yade.gz``, never committed) and the compact state beside it
+(``state.npz``, ``compact.py``: what git holds of an in-flight run) are saved every
+``checkpoint_interval_s`` of simulated time; started again on the same OUTDIR the run
+resumes from the checkpoint if present, else from the compact state (``yade.log`` says
+which); without either it starts again from t = 0, and ``yade.log`` first names what an
+earlier attempt there had reached.  An unreadable checkpoint or compact state is an
+error (exit 2, the file named and kept).  A finished run removes both and is never
+overwritten.
 
-Exit status: 0 done (or already done), 2 bad input, 3 simulation failed
-(``result.json`` says why), 4 OUTDIR holds a different finished run, 1 crash.
+One run, one model: every segment records the fingerprint of what shapes the physics
+(``runfiles.physics_fingerprint``: the code of ``runfiles.PHYSICS_FILES``, the resolved
+parameters, the YADE version); a resume under another one is refused (exit 2) unless
+``--allow-model-change`` is given, and then the run is marked ``model_changed``.
+
+Exit status: 0 done (or already done), 2 bad input (or a resume under another model
+fingerprint), 3 simulation failed (``result.json`` says why), 4 OUTDIR holds a different
+finished run, 1 crash.
 """
 from __future__ import annotations
 
@@ -30,9 +40,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import params as P  # noqa: E402  (pure Python: validation before yade loads)
-from runfiles import atomic_write_json, atomic_write_text, exit_now, machine, provenance  # noqa: E402
+from runfiles import (PHYSICS_FILES, atomic_write_json, atomic_write_text, exit_now,  # noqa: E402
+                      machine, physics_fingerprint, provenance)
 
 CHECKPOINT = "checkpoint.yade.gz"
+# The compact run state (yade_scripts/compact.py), written beside the checkpoint: what git holds
+# of an in-flight run (issue 32); resume takes the checkpoint if present, else this.
+STATE = "state.npz"
 # trace.csv: progress every 4 checks (0.02 s simulated): time [s], step, wall time [s],
 # grains generated, alive (not removed), in the funnel (above the outlet), removed,
 # kinetic energy per grain / (m g L) [1]; once feeding has stopped also the three angle
@@ -42,6 +56,10 @@ TRACE_COLUMNS = ("t_s", "step", "wall_s", "generated", "alive", "in_funnel", "re
 # A grain may give the apex when it touches something and moves slower than this [m/s]: a
 # grain in flight or bouncing off the apex does not (a heap at the rest threshold moves at mm/s).
 REST_SPEED = 0.05
+
+
+class ResumeError(RuntimeError):
+    """A checkpoint or compact state that cannot be resumed from; the message names the file."""
 
 
 # A progress line of yade.log (Repose.housekeeping): "t = 1.200 s  step 305520  wall 9297 s ..."
@@ -107,6 +125,9 @@ class Repose:
         self.r_out, self.z_outlet, self.r_top, self.z_top = Q.funnel_cone(p)
         # grains of a monolayer on the chassis (each covering length x width)
         self.monolayer = int(math.pi * R * R / (p["grain_length"] * p["grain_width"]))
+        # What shapes this process's physics; main() compares it with a resumed run's.
+        self.fingerprint = physics_fingerprint(p, Q.YADE_VERSION)
+        self.model_changed = False  # set by main() when resumed under --allow-model-change
         # feed_cap: grains fed once the heap was judged full (None while it grows);
         # growth: (t, left the funnel, on the chassis) over the last full_heap_window_s.
         self.state = {"generated": 0, "removed": 0, "rest_since": None,
@@ -115,8 +136,9 @@ class Repose:
                       "checks": 0, "trace": [], "rng": None, "grains": [], "provenance": []}
 
     # -- set-up ------------------------------------------------------------------------
-    def build(self) -> None:
-        """A new scene: materials, chassis disc, funnel, engines."""
+    def build(self, grains: bool = True) -> None:
+        """A new scene: materials, chassis disc, funnel, engines; the first grains unless ``grains``
+        is False (``compact.restore`` builds the same scene, then its saved grains)."""
         from yade.wrapper import PyRunner
 
         Q, O, p = self.Q, self.O, self.p
@@ -134,15 +156,21 @@ class Repose:
                      label="checkpointer"),
         ], fix_command="run.fix_contacts()")
         self.rng = self.np.random.default_rng(p["seed"])
-        self.generate()
+        self.state["fingerprint"] = self.fingerprint
+        if grains:
+            self.generate()
 
     def resume(self, path: Path) -> None:
         """Load the checkpoint and the Python-side state saved inside it."""
         from yade.wrapper import Facet
 
         Q, O = self.Q, self.O
-        O.load(str(path))
-        self.state = json.loads(O.tags["run_state"])
+        try:
+            O.load(str(path))
+            self.state = json.loads(O.tags["run_state"])
+        except Exception as exc:  # truncated or foreign file: YADE raises RuntimeError, the tag KeyError
+            raise ResumeError(f"{path}: not a readable YADE checkpoint of this script "
+                              f"({type(exc).__name__}: {str(exc)[:200]})") from None
         self.model = Q.Model(self.p, existing=True)
         self.facet_bodies = [b for b in O.bodies if isinstance(b.shape, Facet)]
         self.facets = [b.id for b in self.facet_bodies]
@@ -150,6 +178,20 @@ class Repose:
         self.rng.bit_generator.state = self.state["rng"]
         self.log(f"resumed from {path.name} at t = {O.time:.4f} s, step {O.iter}, "
                  f"{self.state['generated']} grains generated")
+
+    def restore(self, path: Path) -> None:
+        """Rebuild the scene from the compact state (``compact.restore``): no YADE checkpoint here."""
+        import compact
+
+        try:
+            meta = compact.restore(path, self)
+        except compact.CompactStateError as exc:
+            raise ResumeError(str(exc)) from None
+        O = self.O
+        missing = f"; {meta['poses_missing']} grains without their creation pose" if meta["poses_missing"] else ""
+        self.log(f"resumed from the compact state {path.name} at t = {O.time:.4f} s, step {O.iter}, "
+                 f"{self.state['generated']} grains generated ({len(self.state['grains'])} alive, "
+                 f"{O.interactions.countReal()} contacts){missing}")
 
     # -- stages (PyRunners) ------------------------------------------------------------
     def generate(self) -> None:
@@ -177,6 +219,9 @@ class Repose:
                 break  # zone full: the rest waits for the next call
             taken.append(cand)
             cid = self.model.add_grain(tuple(cand), tuple(quats[k]))
+            # The creation pose (x, y, z, qw, qx, qy, qz): a clump's mass and inertia depend on it,
+            # and compact.restore rebuilds the grain from it.
+            self.state.setdefault("poses", {})[str(cid)] = [float(v) for v in (*cand, *quats[k])]
             self.state["grains"].append(cid)
             self.state["generated"] += 1
 
@@ -213,9 +258,11 @@ class Repose:
                      f"over {window} s; feeding stops at {st['generated']} grains")
 
     def fix_contacts(self) -> None:
-        """Quinoa-PLA rolling caps (one ``eta`` per functor in YADE), its CPU time counted."""
+        """Every contact's rolling cap (``Model.fix_rolling``), its CPU time counted."""
         t = time.process_time()
-        self.model.fix_pla_contacts(self.facet_bodies)
+        if getattr(self, "facet_ids", None) is None:  # once per scene, built or restored
+            self.facet_ids = frozenset(self.facets)
+        self.model.fix_rolling(self.facet_ids)
         if "fix_cpu_s" in self.state:
             self.state["fix_cpu_s"] += time.process_time() - t
 
@@ -232,6 +279,7 @@ class Repose:
                 return self.stop("blow_up_nonfinite_position")
             if math.hypot(x, y) > self.R or z < -0.01:
                 O.bodies.erase(cid, True)
+                self.state.get("poses", {}).pop(str(cid), None)
                 self.state["removed"] += 1
                 continue
             alive.append(cid)
@@ -273,7 +321,9 @@ class Repose:
         self.O.pause()
 
     def checkpoint(self) -> None:
-        """Save the scene with the Python state inside, atomically."""
+        """Save the scene with the Python state inside, atomically; then the compact state beside it."""
+        import compact
+
         O = self.O
         self.state["rng"] = self.rng.bit_generator.state
         self.lap()
@@ -281,13 +331,15 @@ class Repose:
         tmp = self.outdir / f".tmp.{os.getpid()}.{CHECKPOINT}"
         O.save(str(tmp))
         os.replace(tmp, self.outdir / CHECKPOINT)
+        compact.save(self.outdir / STATE, self)
 
     # -- run and measure ---------------------------------------------------------------
     def run(self) -> None:
         self.t_wall, self.t_cpu = time.time(), time.process_time()
         self.state["segments"] += 1
         self.state.setdefault("provenance", []).append({**provenance(Path(__file__).resolve().parents[1]),
-                                                        "machine": machine()})
+                                                        "machine": machine(), "fingerprint": self.fingerprint,
+                                                        "model_changed": self.model_changed})
         # Profiling on request only (benchmarks): per-engine times cost a little.
         self.O.timingEnabled = os.environ.get("QUINOA_TIMING") == "1"
         self.O.run(-1, True)
@@ -378,7 +430,9 @@ class Repose:
         result = {
             "status": "ok" if ok else "failed",
             "stop_reason": reason,
-            "profile": p["profile"],
+            "profile": p["profile"],  # as requested; what the physics was: the next two
+            "profile_effective": P.effective_profile(p),
+            "profile_overrides": P.profile_overrides(p),
             "angle_height_deg": ang["angle_height_deg"],
             "angle_profile_deg": ang["angle_profile_deg"],
             "angle_top5_deg": ang["angle_top5_deg"],
@@ -413,15 +467,49 @@ class Repose:
             "rolling": {"stiffness_n_m_per_rad": self.model.kr, "arm_m": self.model.arm,
                         "cap_qq_m": self.model.cap_qq, "cap_qp_m": self.model.cap_qp},
             "provenance": {**self.state["provenance"][-1], "segments": self.state["provenance"]},
+            "fingerprint": self.fingerprint,
+            # True when some segment ran under another model than the run began with.
+            "model_changed": any(s.get("model_changed", False) for s in self.state["provenance"]),
             "params": p,
         }
         if self.O.timingEnabled:
             result["engine_times_s"] = self.engine_times()
         atomic_write_json(self.outdir / "result.json", result)
-        ckpt = self.outdir / CHECKPOINT
-        if ok and ckpt.exists():
-            ckpt.unlink()
+        for name in (CHECKPOINT, STATE):  # a finished run keeps neither (git drops state.npz with it)
+            f = self.outdir / name
+            if ok and f.exists():
+                f.unlink()
         return result
+
+
+def check_model(run: Repose, outdir: Path, allow: bool) -> int | None:
+    """2 (the error printed) when a resumed run was begun under another fingerprint; None to go on.
+
+    With ``allow`` (``--allow-model-change``) it goes on, marked: this segment's provenance
+    entry and result.json carry ``model_changed``, and the state takes the new fingerprint
+    (later segments under this model resume without the flag).
+    """
+    recorded, current = run.state.get("fingerprint"), run.fingerprint
+    if recorded == current:
+        return None
+    was = recorded or "none (begun before fingerprints were recorded)"
+    if allow:
+        run.log(f"model changed: fingerprint {was} recorded, {current} now; continuing under "
+                "--allow-model-change, the run is marked model_changed")
+        run.model_changed = True
+        run.state["fingerprint"] = current
+        return None
+    last = (run.state.get("provenance") or [{}])[-1]
+    at = f"commit {last.get('commit', '?')}" + (" with uncommitted changes" if last.get("dirty") is True else "")
+    run.log(f"resume refused: fingerprint {was} recorded, {current} now")
+    print(f"error: {outdir}: the run was begun under model fingerprint {was} (last segment at {at}); "
+          f"here the physics code (yade_scripts/ {', '.join(PHYSICS_FILES)}), the resolved parameters or "
+          f"YADE {run.Q.YADE_VERSION} give {current}.\n"
+          "To go on: restore the code the run ran under, or start it again in a new folder, or pass "
+          "--allow-model-change to continue under this model (the run is then marked model_changed).\n"
+          f"error: refusing to resume {outdir} under another model (fingerprint {was} recorded, {current} now)",
+          file=sys.stderr)
+    return 2
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -429,6 +517,9 @@ def main(argv: list[str] | None = None) -> int:
                                  epilog="Keys, units and ranges: yade_scripts/params.py")
     ap.add_argument("params", type=Path, help="parameter file (JSON object)")
     ap.add_argument("outdir", type=Path, help="run folder to write (or resume)")
+    ap.add_argument("--allow-model-change", action="store_true",
+                    help="resume a run begun under another model fingerprint (physics code, parameters "
+                         "or YADE version); the run is marked model_changed")
     args = ap.parse_args(argv)
     try:
         p = load_params(args.params)
@@ -451,21 +542,33 @@ def main(argv: list[str] | None = None) -> int:
                   "refusing to overwrite it (use another folder)", file=sys.stderr)
             return 4
         result_path.unlink()  # the same parameters, failed before: run again
-    ckpt = outdir / CHECKPOINT
+    ckpt, compact_state = outdir / CHECKPOINT, outdir / STATE
+    # What a resume starts from: the YADE checkpoint if present, else the compact state (issue 32).
+    saved = ckpt if ckpt.exists() else compact_state if compact_state.exists() else None
     echo_path = outdir / "params.json"
-    if ckpt.exists() and echo_path.exists() and not P.same_run(json.loads(echo_path.read_text()).get("params"), p):
-        print(f"error: {outdir} holds a checkpoint of other parameters; use another folder",
+    if saved is not None and echo_path.exists() and not P.same_run(json.loads(echo_path.read_text()).get("params"), p):
+        print(f"error: {outdir} holds a checkpoint ({saved.name}) of other parameters; use another folder",
               file=sys.stderr)
         return 4
     atomic_write_json(echo_path, params_echo(p))
-    lost = None if ckpt.exists() else last_progress(outdir / "yade.log")
+    lost = None if saved is not None else last_progress(outdir / "yade.log")
     log = Log(outdir / "yade.log")
     import __main__
 
     run = Repose(p, outdir, log)
     __main__.run = run  # PyRunner commands are evaluated in __main__
-    if ckpt.exists():
-        run.resume(ckpt)
+    if saved is not None:
+        try:
+            run.resume(saved) if saved == ckpt else run.restore(saved)
+        except ResumeError as exc:  # nothing is deleted: the file stays for a look
+            hint = (f" (move it aside to resume from {STATE})" if saved == ckpt and compact_state.exists()
+                    else " (move it aside to start again from t = 0)")
+            log(f"resume failed: {exc}{hint}")
+            print(f"error: {exc}{hint}", file=sys.stderr)
+            return 2
+        refused = check_model(run, outdir, args.allow_model_change)
+        if refused is not None:
+            return refused
     else:
         if lost:
             log(f"no checkpoint: the earlier attempt's progress (last logged: {lost}) is lost; "

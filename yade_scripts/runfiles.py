@@ -101,6 +101,39 @@ def provenance(root: Path) -> dict:
     return {"commit": head.strip(), "dirty": UNKNOWN if status is None else bool(status.strip())}
 
 
+# The files of yade_scripts/ that build and step the scene or measure the heap: a run must
+# not change model between its segments (repose.py refuses to resume under another one).
+PHYSICS_FILES = ("quinoa.py", "repose.py", "compact.py", "heapmeasure.py")
+
+
+def physics_fingerprint(p: dict, yade_version: str, root: Path | None = None) -> str:
+    """16 hex digits of sha256 over what shapes a run's physics; never raises on a missing file.
+
+    Hashed, each part length-prefixed so that no two inputs give the same bytes: every
+    file of :data:`PHYSICS_FILES` under ``root`` (default: this file's folder), by name in
+    sorted order, as its name and bytes (a missing one as absent); the resolved parameters
+    ``p`` as canonical JSON (sorted keys); the YADE version.
+    """
+    import hashlib
+
+    root = Path(__file__).resolve().parent if root is None else Path(root)
+    h = hashlib.sha256()
+
+    def part(data: bytes) -> None:
+        h.update(len(data).to_bytes(8, "little"))
+        h.update(data)
+
+    for name in sorted(PHYSICS_FILES):
+        part(name.encode())
+        try:
+            part(b"file:" + (root / name).read_bytes())
+        except OSError:
+            part(b"absent")
+    part(json.dumps(_jsonable(p), sort_keys=True, separators=(",", ":")).encode())
+    part(str(yade_version).encode())
+    return h.hexdigest()[:16]
+
+
 def machine(cpuinfo: Path = Path("/proc/cpuinfo")) -> dict:
     """The processor a run segment ran on: wall times and, across machines, heaps differ by it.
 

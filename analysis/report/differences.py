@@ -71,7 +71,9 @@ def differences(study: dict, factors: pd.DataFrame, results: Path) -> list[str]:
     """Plain statements of where this study's results differ from the paper's and what it means."""
     out = []
     res = run_params(study)
-    bias = profile_bias(results, res["params"]["profile"] if res is not None else contract.DEFAULT_PROFILE)
+    # The profile the physics was (result.json's profile_effective; older runs: the one asked for).
+    profile = contract.DEFAULT_PROFILE if res is None else (res.get("profile_effective") or res["params"]["profile"])
+    bias = profile_bias(results, profile)
     if bias is not None:
         out.append(bias)
     if res is not None:
@@ -79,8 +81,8 @@ def differences(study: dict, factors: pd.DataFrame, results: Path) -> list[str]:
         if "fake" in str(res.get("yade_version", "")):
             out.append("**These results come from a FAKE per-run command (a test stand-in), not from YADE: "
                        "they say nothing about quinoa.**")
-        if p["profile"] != "paper":
-            out.append(f"The runs used the `{p['profile']}` profile ({p['n_grains']} grains, "
+        if profile != "paper":
+            out.append(f"The runs used the `{profile}` profile ({p['n_grains']} grains, "
                        f"{p['chassis_diameter'] * 1e3:g} mm chassis {p['outlet_height'] * 1e3:g} mm under the outlet, "
                        f"E = {p['young_quinoa'] / 1e6:g} MPa, time step {p['timestep_fraction']:g} T_R), not the "
                        "paper's conditions (7,000 grains, 50 mm chassis 50 mm under the outlet, E = 390 MPa): "

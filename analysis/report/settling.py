@@ -1,6 +1,7 @@
 """Subsection "Settling": would a looser stop have changed the angle? From the runs' ``trace.csv``.
 
-A run stops when the kinetic energy stays under ``ke_threshold`` (1e-4 m g L per grain)
+A run stops when the kinetic energy stays under ``ke_threshold`` (1e-4 m g L per grain in these runs,
+1e-3 since the choice of results/rest_threshold)
 for ``rest_window_s``; after the funnel empties, the settling down to it takes a good
 part of a run's wall time (the table says how much). Each ``trace.csv`` logs the three readings at every row once
 feeding has stopped, so the angle a run would have given had it stopped at the first
@@ -19,8 +20,10 @@ from analysis.report.markdown import md_table
 
 __all__ = ["SETTLING_FOLDERS", "STOPS", "settling_table", "settling_section"]
 
-# Study folders whose runs have the apex reading in their traces (issue 18's model).
-SETTLING_FOLDERS: tuple[str, ...] = ("profile_check/profile", "calibrated_point/calibrated")
+# Study folders whose runs have the apex reading in their traces (profile_check_old_model: the model
+# before the quinoa-quinoa fix).
+SETTLING_FOLDERS: tuple[str, ...] = ("profile_check/profile", "profile_check_old_model/profile",
+                                     "calibrated_point/calibrated")
 STOPS: tuple[float, ...] = (1e-2, 3e-3, 1e-3, 3e-4)  # looser stops tried [kinetic energy / (N m g L)]
 
 

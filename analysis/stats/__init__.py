@@ -11,4 +11,5 @@ surface in ``__all__``.
 ``gp``            the Gaussian-process surrogate of the sequential calibration
 ``discrepancy``   the statistics of the model-error study (causes, extension, leave-one-out gain)
 ``joining``       reading and joining its measured and simulated tables
+``rest``          the rest threshold replayed on a run's settling trace, and its choice
 """

@@ -40,8 +40,9 @@ the five highest grain tops) -- definitions in ``yade_scripts/heapmeasure.py``
 ``READINGS`` --, ``heap_height_mm`` (apex) and ``heap_height_top5_mm`` [mm], ``grains_generated``,
 ``grains_on_chassis``, ``grains_removed``, ``simulated_time_s`` [s], ``steps``,
 ``time_step_s`` [s], ``wall_time_s`` [s, the run's own], ``peak_memory_mb`` [MB],
-``profile``, ``yade_version`` (from ``result.json``) and ``log`` (the run's log,
-relative to DIR).
+``profile`` (as requested), ``profile_effective`` (the profile its physics settings equal,
+or ``custom``; empty for runs made before it was recorded), ``yade_version`` (from
+``result.json``) and ``log`` (the run's log, relative to DIR).
 
 ``--scheduler ADDRESS`` submits the same per-row function to an existing Dask
 distributed scheduler (workers started with the project installed and DIR on a shared
@@ -92,10 +93,12 @@ RESPONSES = "responses.csv"
 INPUT_JSON = "input.json"
 DRIVER_LOG = "driver.log"
 CHECKPOINT = "checkpoint.yade.gz"
+COMPACT_STATE = "state.npz"  # repose.STATE: the compact run state git holds of an in-flight run
 STRUCTURAL = ("run_id", "replicate", "seed", "step")
 # A run_id names a folder: no separators, not hidden, not the superseded folder.
 RUN_ID_CHARS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.-")
-EXIT_MEANING = {1: "crash (Python exception, see the log's traceback)", 2: "bad input rejected by the per-run command",
+EXIT_MEANING = {1: "crash (Python exception, see the log's traceback)",
+                2: "bad input (or a resume under another model) rejected by the per-run command",
                 3: "simulation failed without a result.json of this row",
                 4: "the folder holds another run (refused)", 134: "abort in YADE's C++ code (SIGABRT)"}
 SIGNAL_MEANING = {signal.SIGABRT: "abort in YADE's C++ code", signal.SIGKILL: "out of memory, or killed by hand",
@@ -314,8 +317,8 @@ def folder_state(folder: Path, resolved: dict[str, Any]) -> str:
         return "done" if result.get("status") == "ok" else "run"
     if echo is not None and not contract.same_run(echo.get("params"), resolved):
         return "stale"
-    if (folder / CHECKPOINT).exists() and echo is None:
-        return "stale"  # a checkpoint without its echo: cannot tell whose it is
+    if echo is None and ((folder / CHECKPOINT).exists() or (folder / COMPACT_STATE).exists()):
+        return "stale"  # a checkpoint or compact state without its echo: cannot tell whose it is
     return "run"
 
 

@@ -15,6 +15,11 @@ groups is not seed noise of one of them):
   comparison that sets ``params.DEFAULT_PROFILE``.  Written to its own folder
   (``--study profile --out results/profile_check --target-ci 1``): the other studies'
   committed runs belong to the rolling model before issue 18.
+* ``fixed_model`` (issue 32): the fixed model (every contact's rolling cap in every step,
+  0.25 T_R, rest at 1e-3) against 0.20 T_R, EDEM's own-rotation rolling (``rolling_model``
+  2), the per-contact arm (1) and the rolling pass every second step, paired by seed at the
+  low and high points on the reduced heap, `fast` (``--study fixed_model --out
+  results/fixed_model``).
 * ``modulus``: Young's modulus 390 (the paper's) / 100 / 20 / 5 / 2 MPa for quinoa, PLA
   at 6.03 times it as in Table 1, at the paper's 0.20 T_R, on a *reduced heap* (``params.REDUCED_HEAP``: 20 mm chassis
   10 mm under the outlet, 600 grains; the heap holds ~200 grains instead of ~3,000) --
@@ -91,6 +96,14 @@ STUDIES: dict[str, Study] = {
     "profile": Study("`fast` and `mid` against `paper` (reduced heap), paired by seed",
                      {"fast": {}, "mid": {k: contract.PROFILES["mid"][k] for k in ("young_quinoa", "young_pla")},
                       "paper": modulus(390e6)}, "paper", ("low", "high"), 25, base=REDUCED),
+    # Issue 32: the fixed model (quinoa-quinoa rolling capped at zero normal force, 0.25 T_R) against
+    # the choices it could make instead; the reference is the study's model.
+    "fixed_model": Study("the fixed model against its alternatives (reduced heap, `fast`): 0.20 T_R, "
+                         "EDEM's own-rotation rolling, the per-contact arm, the rolling pass every 2nd step",
+                         {"every_step": {}, "dt0.20": {"timestep_fraction": 0.20},
+                          "own_rotation": {"rolling_model": 2}, "contact_arm": {"rolling_model": 1},
+                          "every_2": {"rolling_fix_period": 2}},
+                         "every_step", ("low", "high"), 8, base=REDUCED),
     "modulus": Study("Young's modulus (reduced heap, 0.20 T_R)",
                      {f"E{int(e / 1e6)}MPa": modulus(e) for e in (2e6, 5e6, 20e6, 100e6, 390e6)},
                      "E390MPa", ("low", "high"), 4,
@@ -363,7 +376,11 @@ COUNT_COLUMNS = frozenset({"grains_on_chassis", "steps"})
 
 def run_rows(runs: pd.DataFrame, study: str) -> pd.DataFrame:
     """One row per finished run of ``study``: :data:`RUN_COLUMNS` (units in the labels) that exist."""
-    sub = runs[(runs["study"] == study) & (runs["status"] == "ok")]
+    sub = runs[(runs["study"] == study) & (runs["status"] == "ok")].copy()
+    if "profile_effective" in sub and "profile" in sub:
+        # What the physics was (a `fast` run with `mid`'s moduli is `mid`); runs made
+        # before result.json recorded it show the profile asked for.
+        sub["profile"] = sub["profile_effective"].where(sub["profile_effective"].notna(), sub["profile"])
     return sub[[c for c in RUN_COLUMNS if c in sub.columns]].reset_index(drop=True)
 
 
