@@ -1,4 +1,4 @@
-"""Cost of the quinoa-PLA rolling fix on a full-size heap: every step against every 20 and none.
+"""Cost of the rolling pass on a full-size heap: every step against every 20 and none.
 
 Usage (Debian's python3, module form of yade: no network port; yade_scripts/ on its path)::
 
@@ -8,10 +8,10 @@ Usage (Debian's python3, module form of yade: no network port; yade_scripts/ on 
 CHECKPOINT is the ``checkpoint.yade.gz`` of a full-size repose run (for example one
 saved by a run that was stopped before it finished), PARAMS.json its ``params.json``.
 The scene is loaded once; for each variant the study's engines are built with
-``quinoa.Model.engines`` -- the fix (``Model.fix_pla_contacts`` over every facet) run
+``quinoa.Model.engines`` -- the pass (``Model.fix_rolling`` over every real contact) run
 right after the interaction loop every 1 or 20 steps, or not at all, or (``visit_only``)
-a pass that reads every facet contact as the fix does and changes nothing: the part of the
-fix's cost that only finds the contacts to correct -- and
+a pass that reads every contact as the fix does and changes nothing: the part of the
+pass's cost that only finds the contacts to correct -- and
 ``--steps`` steps are timed, the variants in turn, ``--repeats`` times (the same scene
 and load for all; the scene moves on between repeats, so each repeat times a slightly
 later heap).  Prints one JSON object: median wall and CPU seconds per step of each
@@ -38,14 +38,16 @@ import quinoa as Q
 VARIANTS = {"every_step": 1, "every_20": 20, "none": None, "visit_only": 1}
 
 
-def visit_only(facets: list, cap: float) -> int:
-    """The fix's reads without its writes: how many facet contacts it would have to correct."""
+def visit_only(facet_ids: frozenset, cap: float) -> int:
+    """The pass's reads without its writes: how many contacts it would have to look at closely."""
     n = 0
-    for body in facets:
-        for i in body.intrs():
-            ph = i.phys
-            if ph is not None and (ph.maxBendPl != cap or ph.normalForce.squaredNorm() == 0.0):
+    for i in Q.O.interactions:  # real contacts only
+        ph = i.phys
+        if i.id1 in facet_ids or i.id2 in facet_ids:
+            if ph.maxBendPl != cap or ph.normalForce.squaredNorm() == 0.0:
                 n += 1
+        elif ph.normalForce.squaredNorm() == 0.0:
+            n += 1
     return n
 
 
@@ -87,13 +89,14 @@ def main(argv: list[str] | None = None) -> int:
     timed_cpu: dict[str, list[float]] = {k: [] for k in VARIANTS}
     import __main__
 
+    facet_ids = frozenset(f.id for f in facets)
     grains = sum(1 for b in O.bodies if b.isClump)
     contacts = sum(1 for f in facets for i in f.intrs() if i.isReal)
     for _ in range(a.repeats):
         for name, period in VARIANTS.items():
             model = Q.Model(P.resolve(raw | {"rolling_fix_period": period or 1}), existing=True)
-            step = (lambda m=model: visit_only(facets, m.cap_qp)) if name == "visit_only" \
-                else (lambda m=model: m.fix_pla_contacts(facets))
+            step = (lambda m=model: visit_only(facet_ids, m.cap_qp)) if name == "visit_only" \
+                else (lambda m=model: m.fix_rolling(facet_ids))
             spent = [0.0]
 
             def timed(step=step, spent=spent) -> None:  # the pass's own CPU, as repose.py counts it

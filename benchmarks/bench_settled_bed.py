@@ -273,8 +273,8 @@ def yade_worker(case: Case, cache: Path | None, timing: bool, out: Path) -> int:
     model = Q.Model(p)
     facets = [Q.disc_facet(geo["R"], 0.0, model.pla)]
     facets += Q.cone_facets(geo["R"], 0.0, geo["R"], geo["wall_height"], 48, model.pla, rings=geo["rings"])
-    facet_bodies = [O.bodies[i] for i in facets]
-    __main__._bench_fix_pla = lambda: model.fix_pla_contacts(facet_bodies)
+    facet_ids = frozenset(facets)
+    __main__._bench_fix_pla = lambda: model.fix_rolling(facet_ids)
     O.engines = model.engines(fix_command="_bench_fix_pla()")
     newton = [e for e in O.engines if e.label == "newton"][0]
     O.dt = case.dt

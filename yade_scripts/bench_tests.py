@@ -363,8 +363,8 @@ class Scene:
         return ke / (st.mass * Q.GRAVITY * self.m.p["grain_length"])
 
     def fix(self) -> None:
-        """The study's quinoa-PLA rolling correction (facets only)."""
-        self.m.fix_pla_contacts([O.bodies[i] for i in self.facets])
+        """The study's rolling pass (``Model.fix_rolling``): every contact's cap, PLA facets known."""
+        self.m.fix_rolling(frozenset(self.facets))
 
 
 def newton() -> NewtonIntegrator:

@@ -6,7 +6,7 @@ Usage (module form of yade; prints one JSON object)::
     /usr/bin/python3 yade_scripts/contact_checks.py tilt   --angle-deg B [--mu M]
     /usr/bin/python3 yade_scripts/contact_checks.py roll   [--mu-r MR] [--v0 V]
     /usr/bin/python3 yade_scripts/contact_checks.py spin   [--body sphere|clump] [--mu-r MR] [--omega W]
-    /usr/bin/python3 yade_scripts/contact_checks.py impact [--body sphere|clump] [--mu-r MR] [--v V] [--omega W] [--mu-r-qq G] [--fix-period N]
+    /usr/bin/python3 yade_scripts/contact_checks.py impact [--body sphere|clump] [--target pla|quinoa|grain] [--mu-r MR] [--v V] [--omega W] [--mu-r-qq G] [--fix-period N]
     /usr/bin/python3 yade_scripts/contact_checks.py slope  --ratio X [--mu-r MR]
     /usr/bin/python3 yade_scripts/contact_checks.py first  [--mu-r-qq A] [--mu-r-qp B]
     /usr/bin/python3 yade_scripts/contact_checks.py pairs
@@ -49,12 +49,12 @@ def big_plane(m: Q.Model, z: float = 0.0, half: float = 0.05) -> int:
 
 
 def _engines(m: Q.Model, facets: list[int], extra: list | None = None):
-    """Install the study's engines (``extra`` after the integrator) with the PLA pass on ``facets``.
+    """Install the study's engines (``extra`` after the integrator), the rolling pass knowing the PLA ``facets``.
 
     Returns the integrator (``NewtonIntegrator``), whose gravity some scenes tilt.
     """
-    bodies = [O.bodies[i] for i in facets]
-    globals()["fix"] = lambda: m.fix_pla_contacts(bodies)
+    ids = frozenset(facets)
+    globals()["fix"] = lambda: m.fix_rolling(ids)
     O.engines = m.engines(extra or [], fix_command="fix()")
     return [e for e in O.engines if e.label == "newton"][0]
 
@@ -262,19 +262,29 @@ def impact(body: str, mu_r: float, v: float, omega0: float, profile: str = "pape
     away from under the centre (measured in the same impact with mu_r = 0 and
     subtracted).  A constant torque mu_r R_arm F_n opposing the spin from the first
     instant takes mu_r R_arm J_n / I off it, J_n the normal impulse, as long as the
-    spin does not reach 0.  ``target="quinoa"``: the plane is of quinoa (a
-    quinoa-quinoa contact, which the Python correction of PLA contacts does not touch).
-    ``settings``: other inputs of the model (e.g. ``mu_r_qq``, ``rolling_fix_period``).
+    spin does not reach 0.  ``target="quinoa"``: the plane is of quinoa (a sphere-facet
+    contact: YADE's geometry gives it 1.5 times a grain-on-grain cap, so it is no test of
+    the quinoa-quinoa rolling).  ``target="grain"``: the plane is replaced by a fixed clump
+    standing on one member, the moving clump's lowest member above its highest, so the two
+    grains meet head-on (centres of mass on the contact normal): the quinoa-quinoa contact of
+    a heap.  ``settings``: other inputs of the model (e.g. ``mu_r_qq``, ``rolling_fix_period``).
     """
     out = {"check": "impact", "body": body, "target": target, "profile": profile, "mu_r": mu_r, "v": v,
            "omega0": omega0}
     for name, mr in (("geometry", 0.0), ("rolling", mu_r)):
         key = "qp" if target == "pla" else "qq"
         m = model(profile, **{**settings, f"mu_s_{key}": 0.0, f"mu_r_{key}": mr})
-        plane = big_plane(m, half=0.2)
-        if target == "quinoa":
-            O.bodies[plane].material = O.materials[m.quinoa]
-        facets = [plane] if target == "pla" else []
+        facets = []
+        if target == "grain":
+            low = m.p["grain_length"] / 2.0
+            s = math.sqrt(0.5)  # as _body's clump: the member at +x points up, the ring axis along x
+            O.bodies[m.add_grain((0.0, 0.0, -low), (s, 0.0, -s, 0.0))].dynamic = False
+        else:
+            plane = big_plane(m, half=0.2)
+            if target == "quinoa":
+                O.bodies[plane].material = O.materials[m.quinoa]
+            else:
+                facets = [plane]
         bid, _, inertia = _body(m, body, 0.0, lift=1e-5)
         newton = _engines(m, facets)
         newton.gravity = Vector3(0.0, 0.0, 0.0)  # the impact alone: no weight before or after
@@ -371,7 +381,7 @@ def pairs() -> dict:
     m.add_grain((0.0, 0.0, 1.5 * t - 3e-5), (1.0, 0.0, 0.0, 0.0))
     O.engines = m.engines()
     O.run(1, True)
-    m.fix_pla_contacts([O.bodies[i] for i in facets])
+    m.fix_rolling(frozenset(facets))
     out: dict = {"check": "pairs", "qq": [], "qp": []}
     for i in O.interactions:
         if not i.isReal:
@@ -407,9 +417,10 @@ def main(argv: list[str] | None = None) -> int:
         c.add_argument("--omega", type=float, default=20.0, help="initial spin [rad/s]")
         if name == "impact":
             c.add_argument("--v", type=float, default=1.0, help="impact speed [m/s]")
-            c.add_argument("--target", choices=["pla", "quinoa"], default="pla")
+            c.add_argument("--target", choices=["pla", "quinoa", "grain"], default="pla",
+                           help="a PLA plane, a quinoa plane (a facet), or a fixed grain met head-on")
             c.add_argument("--mu-r-qq", type=float, help="rolling friction quinoa-quinoa (default Table 2's middle)")
-            c.add_argument("--fix-period", type=int, default=1, help="steps between PLA passes (default 1)")
+            c.add_argument("--fix-period", type=int, default=1, help="steps between rolling passes (default 1)")
     sl = sub.add_parser("slope", help="sphere on a slope below / above its rolling angle")
     sl.add_argument("--ratio", type=float, required=True, help="tan(slope) / (mu_r R_arm / r)")
     sl.add_argument("--mu-r", type=float, default=0.11)

@@ -99,6 +99,12 @@ SETTINGS: dict[str, Spec] = {
     "rest_window_s": Spec("s", 0.0, INF, lo_open=True, doc="rest must hold this long"),
     "max_time_s": Spec("s", 0.0, INF, lo_open=True, doc="safety net on simulated time"),
     "checkpoint_interval_s": Spec("s", 0.0, INF, lo_open=True, doc="simulated time between checkpoints"),
+    "rolling_model": Spec("1", 0, 2, integer=True,
+                          doc="rolling resistance: 0 the study's (a spring on the grains' relative rotation "
+                              "capped at mu_r R_arm |F_n|, R_arm the grain's mean arm); 1 the same capped with "
+                              "each contact's own arm; 2 EDEM's standard rolling friction (a constant torque "
+                              "against each grain's own rotation, its own arm). 1 and 2 are measured against 0 "
+                              "(docs/model.md \"Rolling\")", legacy=0),
     "rolling_fix_period": Spec("steps", 1, 10**6, integer=True,
                                doc="steps between corrections of new quinoa-PLA rolling caps (1: every "
                                    "contact has its own cap from its first step)"),
@@ -124,7 +130,7 @@ _PAPER: dict[str, Any] = {
     "grain_width": 1.7e-3,
     "grain_thickness": 1.1e-3,
     "grain_spheres": 6,                # paper's model grain: six spheres on the rim
-    "timestep_fraction": 0.20,         # paper: 20 % (Simulation parameters) / 25 % (repose model)
+    "timestep_fraction": 0.25,
     "chassis_diameter": 50e-3,
     "outlet_diameter": 10e-3,
     "outlet_height": 50e-3,
@@ -138,10 +144,11 @@ _PAPER: dict[str, Any] = {
     "full_heap_window_s": 0.2,
     # The stiffest rolling spring the step allows, with margin: omega dt = 0.3 (docs/model.md "Rolling").
     "rolling_stability": 0.3,
-    "ke_threshold": 1e-4,
+    "ke_threshold": 1e-3,
     "rest_window_s": 0.05,
     "max_time_s": 12.0,
     "checkpoint_interval_s": 0.05,
+    "rolling_model": 0,
     "rolling_fix_period": 1,
 }
 

@@ -6,9 +6,10 @@ or inside ``yade -n -x``.  Imports only yade, numpy and the standard library.
 Traps of YADE 2023.02a handled here (see shared/YADE_NOTES.md):
 - clump members carry the clump's mass, so Mindlin damping gives the input
   restitution (otherwise clumps bounce with e = 0.60-0.74 for an input 0.5);
-- rolling friction is one value per functor: ``eta`` is set for quinoa-quinoa
-  contacts and :func:`fix_pla_contacts`, run right after the interaction loop,
-  gives each quinoa-PLA contact its own cap from the step it is created;
+- rolling friction is one value per functor, and no cap holds at zero normal force:
+  ``eta`` is set for quinoa-quinoa contacts and :meth:`Model.fix_rolling`, run right
+  after the interaction loop, gives each quinoa-PLA contact its own cap from the step
+  it is created and zeroes every moment whose normal force is 0;
 - the time step is computed from the Rayleigh formula, not from the empty scene;
 - ``NewtonIntegrator.damping = 0`` (EDEM-like: no numerical damping).
 """
@@ -212,10 +213,10 @@ class Model:
     def engines(self, extra: list | None = None, fix_command: str | None = None) -> list:
         """ForceResetter, collider, Hertz-Mindlin interaction loop, Newton; then ``extra``.
 
-        ``fix_command`` (a PyRunner command calling :meth:`fix_pla_contacts`) runs right
-        after the interaction loop, every ``rolling_fix_period`` steps: at 1 a new
-        quinoa-PLA contact has its own rolling cap in the step it is created, before
-        the integrator moves the grain with it.
+        ``fix_command`` (a PyRunner command calling :meth:`fix_rolling`) runs right
+        after the interaction loop, every ``rolling_fix_period`` steps: at 1 every
+        contact obeys its rolling cap in every step, before the integrator moves the
+        grains with it.
         """
         p = self.p
         # Ip2's cap is eta * Rmean, Rmean = r for two equal members.  mu_r = 0 means no rolling
@@ -225,7 +226,8 @@ class Model:
             en=self.per_pair(p["restitution_qq"], p["restitution_qp"]),
             es=self.per_pair(p["restitution_qq"], p["restitution_qp"]),
             frictAngle=self.per_pair(math.atan(p["mu_s_qq"]), math.atan(p["mu_s_qp"])),
-            krot=self.kr if self.cap_qq > 0 else 0.0, eta=self.cap_qq / self.r_member, ktwist=0.0)
+            krot=self.kr if self.cap_qq > 0 and p["rolling_model"] != 2 else 0.0,
+            eta=self.cap_qq / self.r_member, ktwist=0.0)
         fix = [PyRunner(iterPeriod=p["rolling_fix_period"], command=fix_command, label="rolling_fix")] \
             if fix_command else []
         return [
@@ -242,59 +244,172 @@ class Model:
             NewtonIntegrator(gravity=(0.0, 0.0, -GRAVITY), damping=0.0, label="newton"),
         ] + list(extra or [])
 
-    def fix_pla_contacts(self, facets: list) -> int:
-        """Hold every quinoa-PLA contact to its own rolling cap, from its first step.
+    def fix_rolling(self, facet_ids: frozenset) -> int:
+        """Hold every contact's rolling moment to its cap, zero normal force included.
 
-        ``facets`` are the PLA facet bodies (``O.bodies[i]``), fetched once per scene:
-        looking them up on every call was about a third of the pass's cost (measured alone).
+        ``facet_ids`` are the ids of the PLA facets (a frozenset, made once per scene).
+        Run after the interaction loop, every ``rolling_fix_period`` steps (1 in the study).
+        Three defects of YADE 2023.02a's Mindlin law are corrected here:
 
-        Run after the interaction loop, every step.  Two defects of YADE 2023.02a are
-        corrected here, on PLA contacts:
+        - no cap at zero normal force, on every contact: in the last steps of a damped
+          separation Mindlin sets the normal force to 0 (no attraction) and then skips the
+          cap (``if (MomentMax > 0)``), so the stiff rolling spring acts without limit
+          (a grain-on-grain impact lost 2.5-3.8 times the spin a constant torque allows);
+          EDEM's torque is 0 there, so the moment is set to 0;
+        - one ``eta`` per functor: a new quinoa-PLA contact starts with the quinoa-quinoa
+          cap (times 1.5: ``Ig2_Facet_Sphere_ScGeom`` counts the facet as a sphere of
+          radius 2 r); it gets ``mu_r_qp R_arm`` and the study's ``k_r``;
+        - in that first step the law has already cut the moment at the wrong cap: it is
+          recomputed from this step's relative rotation (the spring starts at 0) and capped
+          at ``mu_r_qp R_arm |F_n|``, which it can now reach.
 
-        - one ``eta`` per functor: a new facet contact starts with the quinoa-quinoa cap
-          (times 1.5: ``Ig2_Facet_Sphere_ScGeom`` counts the facet as a sphere of radius
-          2 r); this sets ``mu_r_qp R_arm``;
-        - no cap at zero normal force: Mindlin sets the normal force to 0 while a damped
-          contact separates (no attraction) and then skips the cap (``if (MomentMax > 0)``),
-          so the spring grows unbounded for those steps; EDEM's torque is 0 there.
-
-        Where this step's moment exceeds ``mu_r_qp R_arm |F_n|`` it is cut back to it and
-        the torque the law applied this step is corrected by the difference.
+        Where a moment changes, the torque the law applied this step is corrected by the
+        difference (Mindlin applies -M to id1 and +M to id2).  Clump members carry the
+        torques; the integrator sums them onto their clump.
 
         Returns
         -------
         int
-            Number of moments cut back in this call.
+            Number of moments changed in this call.
         """
+        variant = self.p["rolling_model"]
+        if variant == 1:
+            return self._rolling_contact_arm(facet_ids)
+        if variant == 2:
+            return self._rolling_own_rotation(facet_ids)
         cap = self.cap_qp
         kr = self.kr if cap > 0 else 0.0
+        forces, it, dt = O.forces, O.iter, O.dt
         zero = yade.Vector3(0.0, 0.0, 0.0)
         n = 0
-        for body in facets:
-            fid = body.id
-            for i in body.intrs():
-                ph = i.phys
-                if ph is None:  # a potential contact (bounding boxes only)
-                    continue
-                # After its first step a contact with a normal force is capped by the law itself:
-                # only new contacts and contacts at zero normal force need work (cheap tests first:
-                # this pass runs every step over every facet contact).  Ip2 gives a new contact
-                # maxBendPl = 1.5 cap_qq, and kr = 0 exactly when cap_qq = 0: a new contact whose
-                # maxBendPl equals cap already has the right kr, so kr needs no read here.
-                new_contact = ph.maxBendPl != cap
-                if not new_contact and ph.normalForce.squaredNorm() > 0.0:
-                    continue
-                if new_contact:
+        # Cheap tests first: this runs every step over every real contact (iterating
+        # O.interactions yields real ones only).  A contact with a normal force is capped by
+        # the law itself, except a quinoa-PLA contact in its first step.
+        for i in O.interactions:
+            ph = i.phys
+            loaded = ph.normalForce.squaredNorm() > 0.0
+            id1, id2 = i.id1, i.id2
+            if id1 in facet_ids or id2 in facet_ids:
+                # Ip2 gives k_r = 0 exactly when cap_qq = 0, and then maxBendPl = 0: a contact
+                # whose maxBendPl equals cap already has the right k_r (no read of it needed).
+                if ph.maxBendPl != cap:
                     ph.maxBendPl, ph.kr = cap, kr
+                    if i.iterMadeReal == it:  # the first step: the spring started at 0 this step
+                        b1, b2 = O.bodies[id1].state, O.bodies[id2].state
+                        rel = b2.angVel - b1.angVel
+                        normal = i.geom.normal
+                        old = yade.Vector3(ph.momentBend)
+                        new = -kr * dt * (rel - normal.dot(rel) * normal)
+                        limit = cap * ph.normalForce.norm()
+                        size = new.norm()
+                        if size > limit:
+                            new = new * (limit / size) if limit > 0 else zero
+                        ph.momentBend = new
+                        forces.addT(id1, old - new)
+                        forces.addT(id2, new - old)
+                        n += 1
+                        continue
+                elif loaded:
+                    continue
                 old = yade.Vector3(ph.momentBend)  # a copy: the attribute is a view of the phys
                 size = old.norm()
                 limit = cap * ph.normalForce.norm()
+                if size <= limit:
+                    continue
+                new = old * (limit / size) if limit > 0 else zero
+            elif loaded:
+                continue
+            else:
+                old = yade.Vector3(ph.momentBend)
+                if old.squaredNorm() == 0.0:
+                    continue
+                new = zero
+            ph.momentBend = new
+            forces.addT(id1, old - new)
+            forces.addT(id2, new - old)
+            n += 1
+        return n
+
+    # -- rolling variants measured against the study's model (docs/model.md "Rolling") ----------
+    def _arm(self, body_id: int, point) -> float:
+        """Distance [m] from a contact point to the centre of mass of the grain holding ``body_id``."""
+        b = O.bodies[body_id]
+        st = O.bodies[b.clumpId].state if b.clumpId >= 0 else b.state  # a lone sphere is its own grain
+        return (point - st.pos).norm()
+
+    def _rolling_contact_arm(self, facet_ids: frozenset) -> int:
+        """``rolling_model`` 1: the study's spring, capped with each contact's own arm.
+
+        The cap is mu_r R |F_n| with R the mean of the two grains' distances from the contact
+        point to their centres of mass (the grain's only, on PLA), set for the law's next step
+        and applied to this step's moment; zero-force moments are 0 as in :meth:`fix_rolling`.
+        """
+        mu_qq, mu_qp = self.p["mu_r_qq"], self.p["mu_r_qp"]
+        kr_qp = self.kr if mu_qp > 0 else 0.0
+        forces, it, dt = O.forces, O.iter, O.dt
+        zero = yade.Vector3(0.0, 0.0, 0.0)
+        n = 0
+        for i in O.interactions:
+            ph = i.phys
+            id1, id2 = i.id1, i.id2
+            pla = id1 in facet_ids or id2 in facet_ids
+            fn = ph.normalForce.norm()
+            old = yade.Vector3(ph.momentBend)
+            if pla and i.iterMadeReal == it:  # the spring started at 0 this step, with Ip2's k_r
+                ph.kr = kr_qp
+                rel = O.bodies[id2].state.angVel - O.bodies[id1].state.angVel
+                normal = i.geom.normal
+                new = -kr_qp * dt * (rel - normal.dot(rel) * normal)
+            else:
+                new = yade.Vector3(old)
+            if fn > 0.0:
+                point = i.geom.contactPoint
+                arms = [self._arm(k, point) for k in (id1, id2) if k not in facet_ids]
+                cap = (mu_qp if pla else mu_qq) * sum(arms) / len(arms)
+                ph.maxBendPl = cap
+                limit, size = cap * fn, new.norm()
                 if size > limit:
-                    moment = old * (limit / size) if limit > 0 else zero
-                    ph.momentBend = moment
-                    # Mindlin applies +moment to id2 and -moment to id1 (the fixed facet).
-                    grain, sign = (i.id2, 1.0) if i.id1 == fid else (i.id1, -1.0)
-                    O.forces.addT(grain, (moment - old) * sign)
+                    new = new * (limit / size)
+            else:
+                new = zero
+            if new == old:
+                continue
+            ph.momentBend = new
+            forces.addT(id1, old - new)
+            forces.addT(id2, new - old)
+            n += 1
+        return n
+
+    def _rolling_own_rotation(self, facet_ids: frozenset) -> int:
+        """``rolling_model`` 2: EDEM's standard rolling friction, tau_i = -mu_r F_n R_i w_i / |w_i|.
+
+        Mindlin's moment is off (k_r = 0 in :meth:`engines`); each grain of each loaded contact
+        gets the torque against its own angular velocity, with its own arm R_i (contact point
+        to its centre of mass).  No spring: the torque is constant from the first instant and
+        0 at zero normal force.
+        """
+        mu_qq, mu_qp = self.p["mu_r_qq"], self.p["mu_r_qp"]
+        forces = O.forces
+        n = 0
+        for i in O.interactions:
+            fn = i.phys.normalForce.norm()
+            if fn == 0.0:
+                continue
+            id1, id2 = i.id1, i.id2
+            pla = id1 in facet_ids or id2 in facet_ids
+            mu = mu_qp if pla else mu_qq
+            if mu == 0.0:
+                continue
+            point = i.geom.contactPoint
+            for k in (id1, id2):
+                if k in facet_ids:
+                    continue
+                b = O.bodies[k]
+                st = O.bodies[b.clumpId].state if b.clumpId >= 0 else b.state
+                w = st.angVel
+                size = w.norm()
+                if size > 0.0:
+                    forces.addT(k, w * (-mu * fn * (point - st.pos).norm() / size))
                     n += 1
         return n
 

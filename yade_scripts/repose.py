@@ -213,9 +213,11 @@ class Repose:
                      f"over {window} s; feeding stops at {st['generated']} grains")
 
     def fix_contacts(self) -> None:
-        """Quinoa-PLA rolling caps (one ``eta`` per functor in YADE), its CPU time counted."""
+        """Every contact's rolling cap (``Model.fix_rolling``), its CPU time counted."""
         t = time.process_time()
-        self.model.fix_pla_contacts(self.facet_bodies)
+        if getattr(self, "facet_ids", None) is None:  # once per scene, built or restored
+            self.facet_ids = frozenset(self.facets)
+        self.model.fix_rolling(self.facet_ids)
         if "fix_cpu_s" in self.state:
             self.state["fix_cpu_s"] += time.process_time() - t
 

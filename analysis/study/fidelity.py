@@ -91,6 +91,14 @@ STUDIES: dict[str, Study] = {
     "profile": Study("`fast` and `mid` against `paper` (reduced heap), paired by seed",
                      {"fast": {}, "mid": {k: contract.PROFILES["mid"][k] for k in ("young_quinoa", "young_pla")},
                       "paper": modulus(390e6)}, "paper", ("low", "high"), 25, base=REDUCED),
+    # Issue 32: the fixed model (quinoa-quinoa rolling capped at zero normal force, 0.25 T_R) against
+    # the choices it could make instead; the reference is the study's model.
+    "fixed_model": Study("the fixed model against its alternatives (reduced heap, `fast`): 0.20 T_R, "
+                         "EDEM's own-rotation rolling, the per-contact arm, the rolling pass every 2nd step",
+                         {"every_step": {}, "dt0.20": {"timestep_fraction": 0.20},
+                          "own_rotation": {"rolling_model": 2}, "contact_arm": {"rolling_model": 1},
+                          "every_2": {"rolling_fix_period": 2}},
+                         "every_step", ("low", "high"), 8, base=REDUCED),
     "modulus": Study("Young's modulus (reduced heap, 0.20 T_R)",
                      {f"E{int(e / 1e6)}MPa": modulus(e) for e in (2e6, 5e6, 20e6, 100e6, 390e6)},
                      "E390MPa", ("low", "high"), 4,
