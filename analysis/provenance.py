@@ -15,7 +15,7 @@ from typing import Any
 from analysis.contract import yade_module
 from analysis.paths import ROOT
 
-__all__ = ["UNKNOWN", "CODE_PATHS", "provenance"]
+__all__ = ["UNKNOWN", "CODE_PATHS", "provenance", "changed_files"]
 
 _RUNFILES = yade_module("runfiles")
 UNKNOWN: str = _RUNFILES.UNKNOWN  # no git, or not a git work tree
@@ -38,3 +38,14 @@ def provenance(root: Path = ROOT) -> dict[str, Any]:
         and not ignored, ``False`` otherwise, ``"unknown"`` without git.
     """
     return _RUNFILES.provenance(Path(root))
+
+
+def changed_files(a: str, b: str, *paths: str, root: Path = ROOT) -> list[str] | None:
+    """Files under ``paths`` (relative to ``root``) that differ between commits ``a`` and ``b``.
+
+    Returns
+    -------
+    list of str or None
+        Their paths (empty: no change); ``None`` without git or when a commit is unknown.
+    """
+    return _RUNFILES.changed_files(Path(root), a, b, *paths)

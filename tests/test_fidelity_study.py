@@ -9,6 +9,7 @@ the modulus, so `fast` and `paper` runs of one seed agree exactly).
 from __future__ import annotations
 
 import sys
+import json
 from pathlib import Path
 
 import numpy as np
@@ -259,3 +260,29 @@ def test_run_rows_show_the_effective_profile_and_fall_back_for_old_runs() -> Non
                       "profile": ["fast", "fast", "fast"], "profile_effective": ["mid", np.nan, "fast"]})
     assert fidelity.run_rows(t, "profile")["profile"].tolist() == ["mid", "fast", "fast"]
     assert fidelity.run_rows(t.drop(columns="profile_effective"), "profile")["profile"].tolist() == ["fast"] * 3
+
+
+def test_segments_name_their_commits_and_what_changed_in_yade_scripts(tmp_path: Path) -> None:
+    # Real commits of this repository: 839f62a..76bab6b left yade_scripts/ as it was (the two
+    # finished full-size runs span them); dbe7fae..2b425e1 is the quinoa-quinoa rolling fix.
+    from analysis import provenance
+
+    full = {c: provenance._RUNFILES._git(provenance.ROOT, "rev-parse", c) for c in
+            ("839f62a", "76bab6b", "dbe7fae", "2b425e1")}
+    if any(v is None for v in full.values()):
+        pytest.skip("this clone lacks the history (a shallow clone)")
+    full = {k: v.strip() for k, v in full.items()}
+    rows = []
+    for rid, (a, b) in {"same_s1": ("839f62a", "76bab6b"), "fixed_s1": ("dbe7fae", "2b425e1"),
+                        "one_s1": ("2b425e1", None)}.items():
+        segs = [{"commit": full[a], "dirty": False}] + ([{"commit": full[b], "dirty": True}] if b else [])
+        folder = tmp_path / "calibrated" / "default" / rid
+        folder.mkdir(parents=True)
+        (folder / "result.json").write_text(json.dumps({"provenance": {"segments": segs}}))
+        rows.append({"study": "calibrated", "group": "default", "run_id": rid, "status": "ok"})
+    lines = fidelity.segment_lines(tmp_path, pd.DataFrame(rows))
+    text = "\n".join(lines)
+    assert "- same_s1 (default): 2 segments, 839f62a → 76bab6b*; yade_scripts/ the same at every commit" in text
+    assert "- fixed_s1 (default): 2 segments, dbe7fae → 2b425e1*; yade_scripts/ changed: " in text
+    assert "yade_scripts/quinoa.py" in text.split("fixed_s1")[1]
+    assert "one_s1" not in text  # one segment: nothing to say

@@ -106,8 +106,8 @@ SETTINGS: dict[str, Spec] = {
                               "against each grain's own rotation, its own arm). 1 and 2 are measured against 0 "
                               "(docs/model.md \"Rolling\")", legacy=0),
     "rolling_fix_period": Spec("steps", 1, 10**6, integer=True,
-                               doc="steps between corrections of new quinoa-PLA rolling caps (1: every "
-                                   "contact has its own cap from its first step)"),
+                               doc="steps between rolling passes (quinoa.Model.fix_rolling; 1: every contact "
+                                   "obeys its cap in every step; more is not faithful, docs/model.md)"),
 }
 
 SPECS: dict[str, Spec] = {**FACTORS, **SETTINGS}

@@ -134,6 +134,12 @@ def physics_fingerprint(p: dict, yade_version: str, root: Path | None = None) ->
     return h.hexdigest()[:16]
 
 
+def changed_files(root: Path, a: str, b: str, *paths: str) -> list[str] | None:
+    """Files under ``paths`` that differ between commits ``a`` and ``b``; ``None`` without git or either commit."""
+    out = _git(root, "diff", "--name-only", a, b, "--", *paths)
+    return None if out is None else [line for line in out.splitlines() if line]
+
+
 def machine(cpuinfo: Path = Path("/proc/cpuinfo")) -> dict:
     """The processor a run segment ran on: wall times and, across machines, heaps differ by it.
 

@@ -288,7 +288,7 @@ def load_design(
 
 # -- one row ------------------------------------------------------------------------------
 
-def _read_json(path: Path) -> dict[str, Any] | None:
+def read_json(path: Path) -> dict[str, Any] | None:
     """A JSON object from ``path``, ``None`` if absent; an unreadable file counts as ``{}``."""
     try:
         obj = json.loads(path.read_text(encoding="utf-8"))
@@ -309,8 +309,8 @@ def folder_state(folder: Path, resolved: dict[str, Any]) -> str:
         other parameters: must not be touched), or ``run`` (empty, or this row's own
         unfinished or failed attempt).
     """
-    result = _read_json(folder / "result.json")
-    echo = _read_json(folder / "params.json")
+    result = read_json(folder / "result.json")
+    echo = read_json(folder / "params.json")
     if result is not None:
         if not contract.same_run(result.get("params"), resolved):
             return "stale"
@@ -375,7 +375,7 @@ def kill_running() -> None:
 
 def _classify(code: int, folder: Path, resolved: dict[str, Any]) -> tuple[str, str, dict[str, Any] | None]:
     """(status, failure reason, result) of a run that exited with ``code``."""
-    result = _read_json(folder / "result.json")
+    result = read_json(folder / "result.json")
     if result is not None and not contract.same_run(result.get("params"), resolved):
         result = None
     if code == 0:
@@ -454,7 +454,7 @@ def run_row(spec: RunSpec) -> dict[str, Any]:
             return _outcome(spec, status="failed", failure=BUSY)
         state = folder_state(folder, spec.resolved)
         if state == "done":
-            return _outcome(spec, skipped=True, result=_read_json(folder / "result.json"))
+            return _outcome(spec, skipped=True, result=read_json(folder / "result.json"))
         if state != "stale":
             return _outcome(spec, **_execute(spec, fd))
         moved = str(supersede(folder))

@@ -57,7 +57,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from analysis import contract
+from analysis import contract, provenance
 from analysis.fileio import atomic_write
 from analysis.stats import designs
 from analysis.study import driver
@@ -466,6 +466,41 @@ def markdown(table: pd.DataFrame, trend: dict[str, float] | None = None,
     return "\n".join(lines)
 
 
+def segment_lines(out: Path, runs: pd.DataFrame) -> list[str]:
+    """Each finished run of more than one segment: its segments' commits and what changed between them.
+
+    A run spans several stretches of work; one run, one model: ``yade_scripts/`` must not change
+    under it.  Per run (``out/<study>/<group>/<run_id>/result.json``, ``provenance.segments``): the
+    commit of each segment (``*``: with uncommitted code changes, which no file records) and the
+    files of ``yade_scripts/`` that differ between consecutive commits (``git diff``).
+    """
+    lines = []
+    for _, r in runs[runs["status"] == "ok"].iterrows():
+        res = driver.read_json(out / r["study"] / r["group"] / r["run_id"] / "result.json")
+        segs = ((res or {}).get("provenance") or {}).get("segments") or []
+        if len(segs) < 2:
+            continue
+        commits = [s.get("commit", provenance.UNKNOWN) for s in segs]
+        shown = " → ".join(f"{c[:7]}{'*' if s.get('dirty') is True else ''}" for c, s in zip(commits, segs))
+        changed: set[str] = set()
+        unknown = False
+        for a, b in zip(commits, commits[1:]):
+            if a == b:
+                continue
+            files = provenance.changed_files(a, b, "yade_scripts")
+            unknown |= files is None
+            changed |= set(files or [])
+        what = ("yade_scripts/ unknown (a commit is not in this repository)" if unknown else
+                f"yade_scripts/ changed: {', '.join(sorted(changed))}" if changed else
+                "yade_scripts/ the same at every commit")
+        lines.append(f"- {r['run_id']} ({r['group']}): {len(segs)} segments, {shown}; {what}")
+    if not lines:
+        return []
+    return ["Segments of each run resumed across stretches of work (the commit of each; `*`: the tree "
+            "had uncommitted changes, which no file records -- of the code only since 2026-12-21, of any "
+            "file before, results included):", ""] + lines + [""]
+
+
 def write_tables(out: Path) -> str | None:
     """Tabulate the finished runs under ``out``: ``fidelity_runs.csv``, ``fidelity.csv``, ``fidelity.md``.
 
@@ -487,6 +522,9 @@ def write_tables(out: Path) -> str | None:
     table = compare(all_runs)
     atomic_write(out / "fidelity.csv", table.to_csv(index=False))
     text = markdown(table, modulus_trend(all_runs), all_runs)
+    segments = segment_lines(out, all_runs)
+    if segments:
+        text += "\n" + "\n".join(segments)
     if "profile" in set(table["study"]):
         text += "\n" + decision_text(table) + "\n"
     atomic_write(out / "fidelity.md", text)
