@@ -16,10 +16,13 @@ def test_sphere_like_drop_rebounds_with_input_restitution(bench, e: float) -> No
     """One member straight below the centre of mass: the impact spins nothing."""
     res = bench("drop", "--pair", "qp", "--repeats", "1", "--orientation", "pointdown", restitution_qp=e)
     d = res["detail"][0]
-    assert d["e"] == pytest.approx(e, rel=0.03)  # sqrt(h/H), the lab's way
+    # sqrt(h/H), the lab's way.  4 %: at the paper's 0.25 T_R the step itself takes 3.2 % off
+    # e = 0.455 here (`tiny`; 1.0 % at 0.20 T_R; measured by hand with bench_tests.py drop
+    # --orientation pointdown: 0.4406 against 0.4504).
+    assert d["e"] == pytest.approx(e, rel=0.04)
     assert d["e_velocity"] == pytest.approx(d["e"], rel=0.01)
     assert d["direct"] and d["rotational_energy_fraction_after"] < 1e-3
-    assert d["H_m"] == 0.02 and d["h_m"] == pytest.approx(e * e * 0.02, rel=0.06)
+    assert d["H_m"] == 0.02 and d["h_m"] == pytest.approx(e * e * 0.02, rel=0.08)  # h = e^2 H: twice e's 4 %
 
 
 def random_drops(bench: Callable[..., dict], n: int) -> dict:

@@ -127,6 +127,21 @@ def test_grain_on_grain_impact_without_the_pass_loses_too_much_spin() -> None:
     assert every_2["ratio"] > 1.15, every_2
 
 
+@pytest.mark.parametrize("profile", ["fast", "mid"])
+def test_edem_own_rotation_variant_takes_the_constant_torque_with_each_contacts_arm(profile: str) -> None:
+    # rolling_model 2 (EDEM's standard rolling friction: -mu_r F_n R_i w_i/|w_i| on each grain, R_i
+    # from the contact point to its centre of mass; measured against the study's model on the
+    # reduced heap): the same checks, with R_i in place of the mean arm R_arm = 0.788 mm.  A
+    # sphere on PLA has R_i = r = 0.55 mm; a clump standing on one member, or met head-on by
+    # another at its rim, R_i = L/2 = 0.90 mm (measured 0.693-0.698 and 1.136-1.145 times the
+    # mean-arm figures, by hand).
+    spin = check("spin", "--body", "sphere", "--omega", "20", profile=profile, rolling_model=2)
+    assert spin["deceleration"] == pytest.approx(spin["theory_deceleration"] * 0.55e-3 / spin["arm_m"], rel=0.02)
+    grain = check("impact", "--body", "clump", "--target", "grain", "--v", "0.3", "--omega", "300",
+                  "--mu-r", "0.12", profile=profile, rolling_model=2)
+    assert grain["ratio"] == pytest.approx(0.9e-3 / grain["arm_m"], rel=0.03), grain
+
+
 @pytest.mark.parametrize("body", ["sphere", "clump"])
 def test_oblique_impact_at_the_corner_where_a_new_contact_borrows_the_wrong_cap(body: str) -> None:
     # mu_r,qq = 0.19, mu_r,qp = 0.03 (Table 2's extremes): a new facet contact starts with

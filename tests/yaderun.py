@@ -24,9 +24,10 @@ def run_script(name: str, *args: str, timeout: float = 900) -> subprocess.Comple
                           capture_output=True, text=True, timeout=timeout)
 
 
-def check(name: str, *args: str, profile: str = "paper") -> dict:
-    """Run a contact check at ``profile``'s moduli and time step and return its JSON line."""
-    cp = run_script("contact_checks.py", "--profile", profile, name, *args, timeout=300)
+def check(name: str, *args: str, profile: str = "paper", rolling_model: int = 0) -> dict:
+    """Run a contact check at ``profile``'s moduli and time step (and ``rolling_model``); its JSON line."""
+    cp = run_script("contact_checks.py", "--profile", profile, "--rolling-model", str(rolling_model), name, *args,
+                    timeout=300)
     assert cp.returncode == 0, cp.stderr[-2000:]
     return json.loads(cp.stdout.strip().splitlines()[-1])
 

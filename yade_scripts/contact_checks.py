@@ -134,14 +134,14 @@ def tilt(angle_deg: float, mu: float, duration: float = 0.2) -> dict:
             "free_slide_m": 0.5 * max(g_s, 0.0) * duration ** 2}
 
 
-def roll(mu_r: float, v0: float, profile: str = "paper") -> dict:
+def roll(mu_r: float, v0: float, profile: str = "paper", **settings: float) -> dict:
     """A quinoa sphere launched rolling (omega = v0/r) on PLA; distance to stop vs. theory.
 
     With a constant resisting moment mu_r R_arm F_n (R_arm the model's rolling arm)
     the kinetic energy (7/10) m v0^2 is spent over a rotation s / r:
     s = 7 v0^2 r / (10 mu_r g R_arm).
     """
-    m = model(profile, mu_r_qp=mu_r)
+    m = model(profile, **settings, mu_r_qp=mu_r)
     facets = [big_plane(m, half=0.2)]
     r = m.r_member
     bid = O.bodies.append(Q.utils.sphere((0, 0, r), r, material=m.quinoa))
@@ -208,7 +208,7 @@ def _contacts(bid: int) -> list:
     return [i for k in ids for i in O.bodies[k].intrs() if i.isReal]
 
 
-def spin(body: str, mu_r: float, omega0: float, profile: str = "paper") -> dict:
+def spin(body: str, mu_r: float, omega0: float, profile: str = "paper", **settings: float) -> dict:
     """A sphere or clump resting on PLA by its weight, spun about a horizontal axis.
 
     Sliding friction 0: the only torque about the axis is the rolling moment (and,
@@ -217,7 +217,7 @@ def spin(body: str, mu_r: float, omega0: float, profile: str = "paper") -> dict:
     mu_r R_arm F_n / I; fitted by least squares on omega(t) from the yield to 20 %
     of the spin left.
     """
-    m = model(profile, mu_s_qp=0.0, mu_r_qp=mu_r)
+    m = model(profile, **settings, mu_s_qp=0.0, mu_r_qp=mu_r)
     facets = [big_plane(m)]
     bid, _, inertia = _body(m, body, 0.0)
     _engines(m, facets)
@@ -305,14 +305,14 @@ def impact(body: str, mu_r: float, v: float, omega0: float, profile: str = "pape
         steps = seen["steps"]
         out[f"spin_loss_{name}"] = omega0 - st.angVel[0]
         out["normal_impulse"] = st.mass * (st.vel[2] - v_in)
-        out["contact_steps"], out["restitution"], out["k_r"] = steps, -st.vel[2] / v_in, m.kr
+        out["contact_steps"], out["restitution"], out["k_r"], out["arm_m"] = steps, -st.vel[2] / v_in, m.kr, m.arm
         out["predicted_spin_loss"] = min(mu_r * m.arm * out["normal_impulse"] / inertia, omega0)
     out["spin_loss"] = out["spin_loss_rolling"] - out["spin_loss_geometry"]
     out["ratio"] = out["spin_loss"] / out["predicted_spin_loss"]
     return out
 
 
-def slope(ratio: float, mu_r: float, duration: float = 0.3, profile: str = "paper") -> dict:
+def slope(ratio: float, mu_r: float, duration: float = 0.3, profile: str = "paper", **settings: float) -> dict:
     """A sphere at rest on PLA under gravity tilted to ``ratio`` times its rolling angle.
 
     Rolling starts where the weight's moment about the contact, m g sin(b) r, exceeds
@@ -320,7 +320,7 @@ def slope(ratio: float, mu_r: float, duration: float = 0.3, profile: str = "pape
     quinoa-PLA one (0.49 at the middle level, far above tan(b_c)): the sphere rolls or
     stays.  Returns the distance travelled over ``duration`` [s] after tilting.
     """
-    m = model(profile, mu_r_qp=mu_r)
+    m = model(profile, **settings, mu_r_qp=mu_r)
     facets = [big_plane(m, half=0.2)]
     r = m.r_member
     bid = O.bodies.append(Q.utils.sphere((0, 0, r), r, material=m.quinoa))
@@ -379,9 +379,8 @@ def pairs() -> dict:
     t = m.p["grain_thickness"]
     m.add_grain((0.0, 0.0, t / 2.0 - 1e-5), (1.0, 0.0, 0.0, 0.0))
     m.add_grain((0.0, 0.0, 1.5 * t - 3e-5), (1.0, 0.0, 0.0, 0.0))
-    O.engines = m.engines()
-    O.run(1, True)
-    m.fix_rolling(frozenset(facets))
+    _engines(m, facets)
+    O.run(1, True)  # the contacts' first step, the rolling pass included
     out: dict = {"check": "pairs", "qq": [], "qp": []}
     for i in O.interactions:
         if not i.isReal:
@@ -430,20 +429,23 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_parser("pairs", help="contact physics of quinoa-quinoa vs quinoa-PLA contacts")
     ap.add_argument("--profile", choices=sorted(P.PROFILES), default="paper",
                     help="moduli and time step of this profile (default paper)")
+    ap.add_argument("--rolling-model", type=int, choices=[0, 1, 2], default=0,
+                    help="params.py rolling_model of the rolling checks (roll, spin, impact, slope; default 0)")
     a = ap.parse_args(argv)
     if a.check == "drop":
         res = drop(a.body, a.target, a.e, a.height, mass_fix=not a.no_mass_fix)
     elif a.check == "tilt":
         res = tilt(a.angle_deg, a.mu)
     elif a.check == "roll":
-        res = roll(a.mu_r, a.v0, a.profile)
+        res = roll(a.mu_r, a.v0, a.profile, rolling_model=a.rolling_model)
     elif a.check == "spin":
-        res = spin(a.body, a.mu_r, a.omega, a.profile)
+        res = spin(a.body, a.mu_r, a.omega, a.profile, rolling_model=a.rolling_model)
     elif a.check == "impact":
-        extra = {"rolling_fix_period": a.fix_period} | ({"mu_r_qq": a.mu_r_qq} if a.mu_r_qq is not None else {})
+        extra = {"rolling_fix_period": a.fix_period, "rolling_model": a.rolling_model} | \
+            ({"mu_r_qq": a.mu_r_qq} if a.mu_r_qq is not None else {})
         res = impact(a.body, a.mu_r, a.v, a.omega, a.profile, target=a.target, **extra)
     elif a.check == "slope":
-        res = slope(a.ratio, a.mu_r, profile=a.profile)
+        res = slope(a.ratio, a.mu_r, profile=a.profile, rolling_model=a.rolling_model)
     elif a.check == "first":
         res = first(a.mu_r_qq, a.mu_r_qp, a.profile)
     else:

@@ -193,6 +193,7 @@ class Model:
         self.arm = rolling_arm(self.template)
         self.cap_qq = p["mu_r_qq"] * self.arm
         self.cap_qp = p["mu_r_qp"] * self.arm
+        self._grain_of: dict[int, int] = {}  # rolling_model 2: member id -> its grain's id, filled as met
         if existing:
             labels = [m.label for m in O.materials]
             self.quinoa, self.pla = labels.index("quinoa"), labels.index("pla")
@@ -379,13 +380,17 @@ class Model:
         """``rolling_model`` 2: EDEM's standard rolling friction, tau_i = -mu_r F_n R_i w_i / |w_i|.
 
         Mindlin's moment is off (k_r = 0 in :meth:`engines`); each grain of each loaded contact
-        gets the torque against its own angular velocity, with its own arm R_i (contact point
-        to its centre of mass).  No spring: the torque is constant from the first instant and
-        0 at zero normal force.
+        is resisted against its own angular velocity with its own arm R_i (contact point to its
+        centre of mass).  No spring: the torque is constant from the first instant and 0 at
+        zero normal force.  All of a grain's contacts act along the same -w_i, so the pass sums
+        mu_r F_n R_i per grain and applies one torque to the grain (the clump itself: the
+        integrator adds its members' forces and torques to the clump's own).
         """
         mu_qq, mu_qp = self.p["mu_r_qq"], self.p["mu_r_qp"]
-        forces = O.forces
-        n = 0
+        bodies = O.bodies
+        grain_of = self._grain_of  # member id -> id of the body that turns (clump, or a lone sphere)
+        pos: dict = {}
+        resist: dict = {}
         for i in O.interactions:
             fn = i.phys.normalForce.norm()
             if fn == 0.0:
@@ -399,14 +404,21 @@ class Model:
             for k in (id1, id2):
                 if k in facet_ids:
                     continue
-                b = O.bodies[k]
-                st = O.bodies[b.clumpId].state if b.clumpId >= 0 else b.state
-                w = st.angVel
-                size = w.norm()
-                if size > 0.0:
-                    forces.addT(k, w * (-mu * fn * (point - st.pos).norm() / size))
-                    n += 1
-        return n
+                g = grain_of.get(k)
+                if g is None:
+                    b = bodies[k]
+                    g = grain_of[k] = b.clumpId if b.clumpId >= 0 else k
+                c = pos.get(g)
+                if c is None:
+                    c = pos[g] = bodies[g].state.pos
+                resist[g] = resist.get(g, 0.0) + mu * fn * (point - c).norm()
+        forces = O.forces
+        for g, size in resist.items():
+            w = bodies[g].state.angVel
+            speed = w.norm()
+            if speed > 0.0:
+                forces.addT(g, w * (-size / speed))
+        return len(resist)
 
     # -- grains ------------------------------------------------------------------------
     def add_grain(self, pos: tuple[float, float, float], quat: tuple[float, float, float, float],
