@@ -426,7 +426,8 @@ def _pass_lines(share: pd.DataFrame) -> list[str]:
         return []
     parts = [f"{r['group']} at the {r['point']} point {100 * r['median']:.0f} % "
              f"({100 * r['min']:.0f}–{100 * r['max']:.0f} %, {r['n']} runs)" for _, r in share.iterrows()]
-    return ["Quinoa–PLA rolling pass (`rolling_fix_cpu_s` / `cpu_time_s` of each run, median and range): "
+    return ["Rolling pass (`rolling_fix_cpu_s` / `cpu_time_s` of each run, median and range; over every contact since "
+            "issue 32, over quinoa–PLA contacts before): "
             + "; ".join(parts) + ".", ""]
 
 
