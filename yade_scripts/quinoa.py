@@ -229,8 +229,10 @@ class Model:
             frictAngle=self.per_pair(math.atan(p["mu_s_qq"]), math.atan(p["mu_s_qp"])),
             krot=self.kr if self.cap_qq > 0 and p["rolling_model"] != 2 else 0.0,
             eta=self.cap_qq / self.r_member, ktwist=0.0)
-        fix = [PyRunner(iterPeriod=p["rolling_fix_period"], command=fix_command, label="rolling_fix")] \
-            if fix_command else []
+        # initRun: a PyRunner skips its first step otherwise, and a contact made in it (a scene
+        # built in contact) would never get its quinoa-PLA cap.
+        fix = [PyRunner(iterPeriod=p["rolling_fix_period"], command=fix_command, label="rolling_fix",
+                        initRun=True)] if fix_command else []
         return [
             ForceResetter(),
             # targetInterv=-1: every body's box grows by the full verletDist.  YADE's
