@@ -193,7 +193,7 @@ class Model:
         self.arm = rolling_arm(self.template)
         self.cap_qq = p["mu_r_qq"] * self.arm
         self.cap_qp = p["mu_r_qp"] * self.arm
-        self._grain_of: dict[int, int] = {}  # rolling_model 2: member id -> its grain's id, filled as met
+        self._grain_of: dict[int, int] = {}  # rolling_model 1, 2: member id -> its grain's id (_grain)
         if existing:
             labels = [m.label for m in O.materials]
             self.quinoa, self.pla = labels.index("quinoa"), labels.index("pla")
@@ -305,9 +305,7 @@ class Model:
                 old = yade.Vector3(ph.momentBend)  # a copy: the attribute is a view of the phys
                 limit = cap * ph.normalForce.norm()
                 if i.iterMadeReal == it:  # its first step: the spring started at 0 this step
-                    rel = O.bodies[id2].state.angVel - O.bodies[id1].state.angVel
-                    normal = i.geom.normal
-                    new = -kr * dt * (rel - normal.dot(rel) * normal)
+                    new = _first_step_moment(i, kr, dt)
                 else:
                     new = old
                 size = new.norm()
@@ -329,11 +327,17 @@ class Model:
         return n
 
     # -- rolling variants measured against the study's model (docs/model.md "Rolling") ----------
+    def _grain(self, body_id: int) -> int:
+        """The id of the body that turns with member ``body_id``: its clump, or a lone sphere itself (cached)."""
+        g = self._grain_of.get(body_id)
+        if g is None:
+            b = O.bodies[body_id]
+            g = self._grain_of[body_id] = b.clumpId if b.clumpId >= 0 else body_id
+        return g
+
     def _arm(self, body_id: int, point) -> float:
         """Distance [m] from a contact point to the centre of mass of the grain holding ``body_id``."""
-        b = O.bodies[body_id]
-        st = O.bodies[b.clumpId].state if b.clumpId >= 0 else b.state  # a lone sphere is its own grain
-        return (point - st.pos).norm()
+        return (point - O.bodies[self._grain(body_id)].state.pos).norm()
 
     def _rolling_contact_arm(self, facet_ids: frozenset) -> int:
         """``rolling_model`` 1: the study's spring, capped with each contact's own arm.
@@ -355,9 +359,7 @@ class Model:
             old = yade.Vector3(ph.momentBend)
             if pla and i.iterMadeReal == it:  # the spring started at 0 this step, with Ip2's k_r
                 ph.kr = kr_qp
-                rel = O.bodies[id2].state.angVel - O.bodies[id1].state.angVel
-                normal = i.geom.normal
-                new = -kr_qp * dt * (rel - normal.dot(rel) * normal)
+                new = _first_step_moment(i, kr_qp, dt)
             else:
                 new = yade.Vector3(old)
             if fn > 0.0:
@@ -389,8 +391,7 @@ class Model:
         integrator adds its members' forces and torques to the clump's own).
         """
         mu_qq, mu_qp = self.p["mu_r_qq"], self.p["mu_r_qp"]
-        bodies = O.bodies
-        grain_of = self._grain_of  # member id -> id of the body that turns (clump, or a lone sphere)
+        bodies, grain = O.bodies, self._grain
         pos: dict = {}
         resist: dict = {}
         for i in O.interactions:
@@ -406,10 +407,7 @@ class Model:
             for k in (id1, id2):
                 if k in facet_ids:
                     continue
-                g = grain_of.get(k)
-                if g is None:
-                    b = bodies[k]
-                    g = grain_of[k] = b.clumpId if b.clumpId >= 0 else k
+                g = grain(k)
                 c = pos.get(g)
                 if c is None:
                     c = pos[g] = bodies[g].state.pos
@@ -451,6 +449,17 @@ class Model:
             for m in members:
                 O.bodies[m].state.mass = st.mass
         return cid
+
+
+def _first_step_moment(i, kr: float, dt: float):
+    """The rolling moment a contact's spring holds after its first step, before any cap.
+
+    The spring starts at 0, so the law's moment is -k_r dt times the bending part of the
+    relative angular velocity (``ScGeom.getRelAngVel``: w2 - w1).
+    """
+    rel = O.bodies[i.id2].state.angVel - O.bodies[i.id1].state.angVel
+    normal = i.geom.normal
+    return -kr * dt * (rel - normal.dot(rel) * normal)
 
 
 def random_quaternions(rng: np.random.Generator, n: int) -> np.ndarray:
