@@ -100,14 +100,15 @@ SETTINGS: dict[str, Spec] = {
     "max_time_s": Spec("s", 0.0, INF, lo_open=True, doc="safety net on simulated time"),
     "checkpoint_interval_s": Spec("s", 0.0, INF, lo_open=True, doc="simulated time between checkpoints"),
     "rolling_model": Spec("1", 0, 2, integer=True,
-                          doc="rolling resistance: 0 the study's (a spring on the grains' relative rotation "
-                              "capped at mu_r R_arm |F_n|, R_arm the grain's mean arm); 1 the same capped with "
-                              "each contact's own arm; 2 EDEM's standard rolling friction (a constant torque "
-                              "against each grain's own rotation, its own arm). 1 and 2 are measured against 0 "
-                              "(docs/model.md \"Rolling\")", legacy=0),
+                          doc="rolling resistance: 2 EDEM's standard rolling friction, the paper's (a constant "
+                              "torque mu_r |F_n| R_i against each grain's own rotation, R_i from the contact point "
+                              "to its centre of mass); 0 the earlier model (a spring on the grains' relative "
+                              "rotation capped at mu_r R_arm |F_n|, R_arm the grain's mean arm); 1 that spring "
+                              "capped with each contact's own arm (docs/model.md \"Rolling\")", legacy=0),
     "rolling_fix_period": Spec("steps", 1, 10**6, integer=True,
-                               doc="steps between rolling passes (quinoa.Model.fix_rolling; 1: every contact "
-                                   "obeys its cap in every step; more is not faithful, docs/model.md)"),
+                               doc="steps between rolling passes (quinoa.Model.fix_rolling): rolling_model 2 "
+                                   "applies k times the torque every k steps (2: within 2 % of every step on "
+                                   "impacts); 0 and 1 need 1 (docs/model.md \"Rolling\")"),
 }
 
 SPECS: dict[str, Spec] = {**FACTORS, **SETTINGS}
@@ -153,8 +154,12 @@ _PAPER: dict[str, Any] = {
     "rest_window_s": 0.05,
     "max_time_s": 12.0,
     "checkpoint_interval_s": 0.05,
-    "rolling_model": 0,
-    "rolling_fix_period": 1,
+    # EDEM's standard rolling friction, the paper's model: on the reduced heap it stands the heap
+    # +1.7 deg (low point) and +8.3 deg (high) above the relative-rotation spring
+    # (results/fixed_model). Every 2nd step with twice the torque: grain-on-grain impacts within 2 % of
+    # every step (docs/model.md "Rolling").
+    "rolling_model": 2,
+    "rolling_fix_period": 2,
 }
 
 # `tiny`: for tests only -- 500 grains on a 20 mm chassis 10 mm under the outlet, soft

@@ -6,10 +6,11 @@ or inside ``yade -n -x``.  Imports only yade, numpy and the standard library.
 Traps of YADE 2023.02a handled here (see shared/YADE_NOTES.md):
 - clump members carry the clump's mass, so Mindlin damping gives the input
   restitution (otherwise clumps bounce with e = 0.60-0.74 for an input 0.5);
-- rolling friction is one value per functor, and no cap holds at zero normal force:
-  ``eta`` is set for quinoa-quinoa contacts and :meth:`Model.fix_rolling`, run right
-  after the interaction loop, gives each quinoa-PLA contact its own cap from the step
-  it is created and zeroes every moment whose normal force is 0;
+- Mindlin's rolling moment resists the grains' relative rotation (EDEM's, each grain's
+  own), is one value per functor and holds no cap at zero normal force: the study
+  (``rolling_model`` 2) turns it off and :meth:`Model.fix_rolling`, run right after the
+  interaction loop, applies EDEM's torque; for the earlier spring (0, 1) it gives each
+  quinoa-PLA contact its own cap and zeroes every moment whose normal force is 0;
 - the time step is computed from the Rayleigh formula, not from the empty scene;
 - ``NewtonIntegrator.damping = 0`` (EDEM-like: no numerical damping).
 """
@@ -38,6 +39,8 @@ GRAVITY = 9.81
 YADE_VERSION = str(getattr(yade.config, "version", "unknown"))
 # Discretisation used for clump mass/inertia: overlaps counted once to < 1 % (YADE_NOTES).
 CLUMP_DISCRETIZATION = 20
+# rolling_model 2: passes a contact keeps its arm (20 steps at rolling_fix_period 2; docs/model.md "Rolling").
+ARM_REFRESH = 10
 
 
 def grain_template(length: float, width: float, thickness: float,
@@ -183,17 +186,19 @@ class Model:
         self.dt = p["timestep_fraction"] * self.dt_rayleigh
         self.grain_volume = template_volume(self.template)
         self.grain_mass = self.grain_volume * p["density_quinoa"]
-        # Rolling resistance (docs/model.md "Rolling"): one elastic-plastic spring per contact,
-        # as stiff as the time step allows (k_r from the clump's inertia and dt, the same for
-        # every pair, not from the moduli), capped at mu_r R_arm |F_n| with EDEM's arm (centre
-        # of mass to contact point, averaged over the grain's surface): a constant torque once
-        # the grain has turned by mu_r R_arm |F_n| / k_r.
+        # Rolling resistance (docs/model.md "Rolling"): the study's is EDEM's constant torque
+        # (rolling_model 2, _rolling_own_rotation: no spring, k_r unused).  The earlier models (0, 1)
+        # use one elastic-plastic spring per contact, as stiff as the time step allows (k_r from
+        # the clump's inertia and dt, not from the moduli), capped at mu_r R_arm |F_n| with EDEM's
+        # arm averaged over the grain's surface.
         self.inertia_min = template_inertia_min(self.template, p["density_quinoa"])
         self.kr = rolling_stiffness(p["rolling_stability"], self.inertia_min, self.dt)
         self.arm = rolling_arm(self.template)
         self.cap_qq = p["mu_r_qq"] * self.arm
         self.cap_qp = p["mu_r_qp"] * self.arm
         self._grain_of: dict[int, int] = {}  # rolling_model 1, 2: member id -> its grain's id (_grain)
+        self._arms: dict[tuple[int, int], tuple] = {}  # rolling_model 2: contact -> _levers, kept ARM_REFRESH passes
+        self._passes = 0
         if existing:
             labels = [m.label for m in O.materials]
             self.quinoa, self.pla = labels.index("quinoa"), labels.index("pla")
@@ -215,9 +220,8 @@ class Model:
         """ForceResetter, collider, Hertz-Mindlin interaction loop, Newton; then ``extra``.
 
         ``fix_command`` (a PyRunner command calling :meth:`fix_rolling`) runs right
-        after the interaction loop, every ``rolling_fix_period`` steps: at 1 every
-        contact obeys its rolling cap in every step, before the integrator moves the
-        grains with it.
+        after the interaction loop, every ``rolling_fix_period`` steps, before the
+        integrator moves the grains with the torques it sets.
         """
         p = self.p
         # Ip2's cap is eta * Rmean, Rmean = r for two equal members.  mu_r = 0 means no rolling
@@ -230,7 +234,7 @@ class Model:
             krot=self.kr if self.cap_qq > 0 and p["rolling_model"] != 2 else 0.0,
             eta=self.cap_qq / self.r_member, ktwist=0.0)
         # initRun: a PyRunner skips its first step otherwise, and a contact made in it (a scene
-        # built in contact) would never get its quinoa-PLA cap.
+        # built in contact) would miss its rolling torque, or its quinoa-PLA cap.
         fix = [PyRunner(iterPeriod=p["rolling_fix_period"], command=fix_command, label="rolling_fix",
                         initRun=True)] if fix_command else []
         return [
@@ -242,17 +246,18 @@ class Model:
             InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()],
                                   verletDist=0.1 * self.r_member, targetInterv=-1),
             InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom()], [ip2],
-                            [Law2_ScGeom_MindlinPhys_Mindlin(includeMoment=True)]),
+                            [Law2_ScGeom_MindlinPhys_Mindlin(includeMoment=p["rolling_model"] != 2)]),
         ] + fix + [
             NewtonIntegrator(gravity=(0.0, 0.0, -GRAVITY), damping=0.0, label="newton"),
         ] + list(extra or [])
 
     def fix_rolling(self, facet_ids: frozenset) -> int:
-        """Hold every contact's rolling moment to its cap, zero normal force included.
+        """The rolling pass: EDEM's torque (``rolling_model`` 2), or the spring's caps held (0, 1).
 
         ``facet_ids`` are the ids of the PLA facets (a frozenset, made once per scene).
-        Run after the interaction loop, every ``rolling_fix_period`` steps (1 in the study).
-        Three defects of YADE 2023.02a's Mindlin law are corrected here:
+        Run after the interaction loop, every ``rolling_fix_period`` steps.  Model 2 (the
+        study's): :meth:`_rolling_own_rotation`.  Model 1: :meth:`_rolling_contact_arm`.
+        For model 0 (every step), three defects of YADE 2023.02a's Mindlin law are corrected here:
 
         - no cap at zero normal force, on every contact: in the last steps of a damped
           separation Mindlin sets the normal force to 0 (no attraction) and then skips the
@@ -383,35 +388,35 @@ class Model:
     def _rolling_own_rotation(self, facet_ids: frozenset) -> int:
         """``rolling_model`` 2: EDEM's standard rolling friction, tau_i = -mu_r F_n R_i w_i / |w_i|.
 
-        Mindlin's moment is off (k_r = 0 in :meth:`engines`); each grain of each loaded contact
-        is resisted against its own angular velocity with its own arm R_i (contact point to its
-        centre of mass).  No spring: the torque is constant from the first instant and 0 at
-        zero normal force.  All of a grain's contacts act along the same -w_i, so the pass sums
+        Mindlin's moment is off (:meth:`engines`); each grain of each loaded contact is resisted
+        against its own angular velocity with its own arm R_i (contact point to its centre of
+        mass).  No spring: the torque is constant from the first instant and 0 at zero normal
+        force.  All of a grain's contacts act along the same -w_i, so the pass sums
         mu_r F_n R_i per grain and applies one torque to the grain (the clump itself: the
         integrator adds its members' forces and torques to the clump's own).
+
+        Two savings, measured in docs/model.md "Rolling": run every ``rolling_fix_period`` = k
+        steps, the pass applies k times the torque (the same impulse over the k steps); and a
+        contact's mu_r R_i is kept for :data:`ARM_REFRESH` passes (the normal force is read
+        every pass), since reading the contact point and the grain's centre costs more than
+        the rest of the pass.
         """
-        mu_qq, mu_qp = self.p["mu_r_qq"], self.p["mu_r_qp"]
-        bodies, grain = O.bodies, self._grain
-        pos: dict = {}
+        bodies = O.bodies
+        self._passes += 1
+        if self._passes >= ARM_REFRESH:
+            self._passes, self._arms = 0, {}
+        arms = self._arms
         resist: dict = {}
         for i in O.interactions:
             fn = i.phys.normalForce.norm()
             if fn == 0.0:
                 continue
-            id1, id2 = i.id1, i.id2
-            pla = id1 in facet_ids or id2 in facet_ids
-            mu = mu_qp if pla else mu_qq
-            if mu == 0.0:
-                continue
-            point = i.geom.contactPoint
-            for k in (id1, id2):
-                if k in facet_ids:
-                    continue
-                g = grain(k)
-                c = pos.get(g)
-                if c is None:
-                    c = pos[g] = bodies[g].state.pos
-                resist[g] = resist.get(g, 0.0) + mu * fn * (point - c).norm()
+            key = (i.id1, i.id2)
+            lever = arms.get(key)
+            if lever is None:
+                lever = arms[key] = self._levers(i, facet_ids)
+            for g, a in lever:
+                resist[g] = resist.get(g, 0.0) + a * fn
         forces = O.forces
         for g, size in resist.items():
             w = bodies[g].state.angVel
@@ -419,6 +424,18 @@ class Model:
             if speed > 0.0:
                 forces.addT(g, w * (-size / speed))
         return len(resist)
+
+    def _levers(self, i, facet_ids: frozenset) -> tuple:
+        """``((grain, k mu_r R), ...)`` of contact ``i``: each grain it touches and its torque per newton of F_n."""
+        k = self.p["rolling_fix_period"]
+        id1, id2 = i.id1, i.id2
+        pla = id1 in facet_ids or id2 in facet_ids
+        mu = k * self.p["mu_r_qp" if pla else "mu_r_qq"]
+        if mu == 0.0:
+            return ()
+        point = i.geom.contactPoint
+        return tuple((g, mu * (point - O.bodies[g].state.pos).norm())
+                     for g in (self._grain(b) for b in (id1, id2) if b not in facet_ids))
 
     # -- grains ------------------------------------------------------------------------
     def add_grain(self, pos: tuple[float, float, float], quat: tuple[float, float, float, float],

@@ -20,6 +20,9 @@ groups is not seed noise of one of them):
   2), the per-contact arm (1) and the rolling pass every second step, paired by seed at the
   low and high points on the reduced heap, `fast` (``--study fixed_model --out
   results/fixed_model``).
+* ``edem_rolling`` (issue 32): the study's rolling (EDEM's torque) with its pass every second
+  step against every step, and 0.20 against 0.25 T_R, paired at the low and high points on
+  the reduced heap, `fast` (``--study edem_rolling --out results/edem_rolling``).
 * ``modulus``: Young's modulus 390 (the paper's) / 100 / 20 / 5 / 2 MPa for quinoa, PLA
   at 6.03 times it as in Table 1, at the paper's 0.20 T_R, on a *reduced heap* (``params.REDUCED_HEAP``: 20 mm chassis
   10 mm under the outlet, 600 grains; the heap holds ~200 grains instead of ~3,000) --
@@ -68,6 +71,7 @@ REDUCED = contract.REDUCED_HEAP
 POINTS = {"low": (0.24, 0.32, 0.05), "middle": (0.47, 0.49, 0.12), "high": (0.70, 0.66, 0.19),
           "paper": (0.26, 0.38, 0.08)}
 PLA_PER_QUINOA = 2350.0 / 390.0  # Table 1
+SPRING = {"rolling_model": 0, "rolling_fix_period": 1}  # the relative-rotation spring of issue 32's fixed model
 MIN_SEEDS = 10  # seed pairs before a sequential study first looks at its intervals
 SEED_STEP = 2   # seed pairs added per look: 4 runs keep two workers busy
 TOLERANCE_DEG = 1.0  # issue 18: the default profile's mean paired difference to `paper`, at most
@@ -98,12 +102,21 @@ STUDIES: dict[str, Study] = {
                       "paper": modulus(390e6)}, "paper", ("low", "high"), 25, base=REDUCED),
     # Issue 32: the fixed model (quinoa-quinoa rolling capped at zero normal force, 0.25 T_R) against
     # the choices it could make instead; the reference is the study's model.
+    # Its rolling settings are spelled out: the study's model has since become EDEM's (rolling_model 2).
     "fixed_model": Study("the fixed model against its alternatives (reduced heap, `fast`): 0.20 T_R, "
                          "EDEM's own-rotation rolling, the per-contact arm, the rolling pass every 2nd step",
-                         {"every_step": {}, "dt0.20": {"timestep_fraction": 0.20},
-                          "own_rotation": {"rolling_model": 2}, "contact_arm": {"rolling_model": 1},
-                          "every_2": {"rolling_fix_period": 2}},
+                         {"every_step": SPRING, "dt0.20": SPRING | {"timestep_fraction": 0.20},
+                          "own_rotation": {"rolling_model": 2, "rolling_fix_period": 1},
+                          "contact_arm": {"rolling_model": 1, "rolling_fix_period": 1},
+                          "every_2": SPRING | {"rolling_fix_period": 2}},
                          "every_step", ("low", "high"), 8, base=REDUCED),
+    # Issue 32, the study's rolling (EDEM's torque, rolling_model 2): its pass every 2nd step with twice
+    # the torque against every step, and 0.20 against the paper's 0.25 T_R.
+    "edem_rolling": Study("EDEM's rolling torque (the study's model) every 2nd step against every step, and "
+                          "0.20 T_R against 0.25 (reduced heap, `fast`)",
+                          {"every_step": {"rolling_fix_period": 1}, "every_2": {},
+                           "dt0.20": {"timestep_fraction": 0.20}},
+                          "every_step", ("low", "high"), 8, base=REDUCED),
     "modulus": Study("Young's modulus (reduced heap, 0.20 T_R)",
                      {f"E{int(e / 1e6)}MPa": modulus(e) for e in (2e6, 5e6, 20e6, 100e6, 390e6)},
                      "E390MPa", ("low", "high"), 4,
