@@ -1,9 +1,15 @@
-"""Cost of the rolling pass on a full-size heap: every step against every 20 and none.
+"""Cost of the rolling pass on a heap: every step against every 20 and none, or EDEM's torque's.
 
 Usage (Debian's python3, module form of yade: no network port; yade_scripts/ on its path)::
 
     PYTHONPATH=yade_scripts /usr/bin/python3 benchmarks/bench_rolling_fix.py CHECKPOINT PARAMS.json \
-        [--steps 200] [--repeats 5] [--rings N]
+        [--steps 200] [--repeats 5] [--rings N] [--set spring|edem]
+
+``--set edem``: the study's rolling (EDEM's torque, ``rolling_model`` 2) with its pass every
+step and every 2nd step, the spring's pass every step and no pass at all, the variants in
+turn within each repeat; prints the median CPU per step and each variant's CPU over
+``none``'s, taken within each repeat (the same load) and then the median.  The rest of this
+text is the default set, the spring's (``rolling_model`` 0):
 
 CHECKPOINT is the ``checkpoint.yade.gz`` of a full-size repose run (for example one
 saved by a run that was stopped before it finished), PARAMS.json its ``params.json``.
@@ -36,6 +42,9 @@ import params as P  # yade_scripts/, given on PYTHONPATH
 import quinoa as Q
 
 VARIANTS = {"every_step": 1, "every_20": 20, "none": None, "visit_only": 1}
+# --set edem: the study's rolling (EDEM's torque, rolling_model 2) every step and every 2nd step against
+# the spring's pass every step and no pass: name -> (rolling_model, period or None for no pass).
+EDEM_VARIANTS = {"none": (2, None), "spring_every_step": (0, 1), "edem_every_step": (2, 1), "edem_every_2": (2, 2)}
 
 
 def visit_only(facet_ids: frozenset, cap: float) -> int:
@@ -70,6 +79,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("params", type=Path, help="the run's params.json")
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--set", choices=["spring", "edem"], default="spring",
+                    help="spring: the spring's pass every step / every 20 / none / visit only (the runs before "
+                         "EDEM's torque); edem: EDEM's torque every step and every 2nd step, the spring's pass "
+                         "every step, none (ratios to none)")
     ap.add_argument("--rings", type=int, default=None,
                     help="rebuild the funnel with this many height bands before timing (the runs use 4): "
                          "the same cone, smaller facet boxes")
@@ -86,17 +99,19 @@ def main(argv: list[str] | None = None) -> int:
     facets = [b for b in O.bodies if isinstance(b.shape, Facet)]
     if a.rings is not None:
         facets = rebuild_funnel(O, facets, P.resolve(raw), a.rings)
-    times: dict[str, list[float]] = {k: [] for k in VARIANTS}
-    cpu: dict[str, list[float]] = {k: [] for k in VARIANTS}
-    timed_cpu: dict[str, list[float]] = {k: [] for k in VARIANTS}
+    variants = {k: (0, v) for k, v in VARIANTS.items()} if a.set == "spring" else EDEM_VARIANTS
+    times: dict[str, list[float]] = {k: [] for k in variants}
+    cpu: dict[str, list[float]] = {k: [] for k in variants}
+    timed_cpu: dict[str, list[float]] = {k: [] for k in variants}
     import __main__
 
     facet_ids = frozenset(f.id for f in facets)
     grains = sum(1 for b in O.bodies if b.isClump)
     contacts = sum(1 for f in facets for i in f.intrs() if i.isReal)
     for _ in range(a.repeats):
-        for name, period in VARIANTS.items():
-            model = Q.Model(P.resolve(raw | {"rolling_fix_period": period or 1}), existing=True)
+        for name, (rolling_model, period) in variants.items():
+            model = Q.Model(P.resolve(raw | {"rolling_model": rolling_model, "rolling_fix_period": period or 1}),
+                            existing=True)
             step = (lambda m=model: visit_only(facet_ids, m.cap_qp)) if name == "visit_only" \
                 else (lambda m=model: m.fix_rolling(facet_ids))
             spent = [0.0]
@@ -121,6 +136,14 @@ def main(argv: list[str] | None = None) -> int:
     real = sum(1 for f in facets for i in f.intrs() if i.isReal)
     med = {k: statistics.median(v) for k, v in times.items()}
     med_cpu = {k: statistics.median(v) for k, v in cpu.items()}
+    if a.set == "edem":  # ratios within each repeat (the same load), then their median
+        print(json.dumps({"grains": grains, "real_contacts_at_end": sum(1 for _ in O.interactions), "steps": a.steps,
+                          "repeats": a.repeats, "median_cpu_s_per_step": med_cpu,
+                          "median_cpu_ratio_to_none": {k: statistics.median(x / y for x, y in zip(v, cpu["none"]))
+                                                       for k, v in cpu.items()},
+                          "median_timed_pass_cpu_s_per_step": {k: statistics.median(v) for k, v in timed_cpu.items()},
+                          "all_cpu_s_per_step": cpu}))
+        return 0
     print(json.dumps({"grains": grains, "rings": a.rings, "facets": len(facets), "facet_contacts_at_start": contacts,
                       "facet_contacts_at_end": real, "facet_interactions_at_end": held, "steps": a.steps,
                       "repeats": a.repeats, "median_s_per_step": med,

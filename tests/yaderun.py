@@ -24,10 +24,16 @@ def run_script(name: str, *args: str, timeout: float = 900) -> subprocess.Comple
                           capture_output=True, text=True, timeout=timeout)
 
 
-def check(name: str, *args: str, profile: str = "paper", rolling_model: int = 0) -> dict:
-    """Run a contact check at ``profile``'s moduli and time step (and ``rolling_model``); its JSON line."""
-    cp = run_script("contact_checks.py", "--profile", profile, "--rolling-model", str(rolling_model), name, *args,
-                    timeout=300)
+def check(name: str, *args: str, profile: str = "paper", rolling_model: int | None = None,
+          fix_period: int | None = None) -> dict:
+    """Run a contact check at ``profile``'s moduli and time step; its JSON line.
+
+    ``rolling_model`` / ``fix_period``: another rolling model or pass period than the study's
+    (``None``: the study's; the spring models 0 and 1 run with a pass every step unless told).
+    """
+    model = [] if rolling_model is None else ["--rolling-model", str(rolling_model)]
+    period = [] if fix_period is None else ["--fix-period", str(fix_period)]
+    cp = run_script("contact_checks.py", "--profile", profile, *model, *period, name, *args, timeout=300)
     assert cp.returncode == 0, cp.stderr[-2000:]
     return json.loads(cp.stdout.strip().splitlines()[-1])
 

@@ -107,8 +107,8 @@ SETTINGS: dict[str, Spec] = {
                               "capped with each contact's own arm (docs/model.md \"Rolling\")", legacy=0),
     "rolling_fix_period": Spec("steps", 1, 10**6, integer=True,
                                doc="steps between rolling passes (quinoa.Model.fix_rolling): rolling_model 2 "
-                                   "applies k times the torque every k steps (2: within 2 % of every step on "
-                                   "impacts); 0 and 1 need 1 (docs/model.md \"Rolling\")"),
+                                   "applies k times the torque every k steps (2: grain-on-grain impacts within "
+                                   "2.7 % of theory, 0.8 % every step); 0 and 1 need 1 (docs/model.md \"Rolling\")"),
 }
 
 SPECS: dict[str, Spec] = {**FACTORS, **SETTINGS}
@@ -156,8 +156,9 @@ _PAPER: dict[str, Any] = {
     "checkpoint_interval_s": 0.05,
     # EDEM's standard rolling friction, the paper's model: on the reduced heap it stands the heap
     # +1.7 deg (low point) and +8.3 deg (high) above the relative-rotation spring
-    # (results/fixed_model). Every 2nd step with twice the torque: grain-on-grain impacts within 2 % of
-    # every step (docs/model.md "Rolling").
+    # (results/fixed_model). Every 2nd step with twice the torque: grain-on-grain impacts within 2.7 % of
+    # the constant torque's spin loss (every step 0.8 %, every 4th 5.7 %: results/rolling_period), the pass
+    # at about the spring's cost (results/speed/rolling_pass_edem_reduced.json; docs/speed.md).
     "rolling_model": 2,
     "rolling_fix_period": 2,
 }

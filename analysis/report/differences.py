@@ -129,8 +129,8 @@ def differences(study: dict, factors: pd.DataFrame, results: Path) -> list[str]:
                        "lie above the measured coefficients.")
         if below:
             out.append(f"As in the paper, the calibrated {', '.join(below)} lie below the measured coefficients: "
-                       "calibrated values are effective parameters of this model (six-sphere grains, YADE's "
-                       "rolling spring standing in for EDEM's constant torque, Hertz–Mindlin without EDEM's "
+                       "calibrated values are effective parameters of this model (six-sphere grains, EDEM's "
+                       "rolling torque applied by a pass every second step, Hertz–Mindlin without EDEM's "
                        "damping formula) that make the simulated heap match the measured angle; they are not "
                        "material properties, and they do not transfer between codes"
                        + (f" ({point})." if (point := calibrated_point_angle(results)) else "."))
