@@ -39,8 +39,8 @@ def run_committed(folder: Path, monkeypatch, as_made: bool = False) -> driver.De
     """The driver on ``folder`` with the options its runs were made with; nothing may run.
 
     ``as_made``: also give, as overrides, the settings whose profile value has changed since
-    (the time step fraction and the rest threshold of the runs before the quinoa-quinoa fix),
-    so that the rows ask for exactly the runs the folders hold.
+    (the time step fraction, the rest threshold and the rolling model of the runs before the
+    quinoa-quinoa fix), so that the rows ask for exactly the runs the folders hold.
     """
     # Each row's input.json is the design row plus the options.
     first = json.loads(next(folder.glob("*/input.json")).read_text())
@@ -50,6 +50,10 @@ def run_committed(folder: Path, monkeypatch, as_made: bool = False) -> driver.De
         today = contract.PROFILES[first["profile"]]
         overrides |= {k: echo[k] for k in contract.SETTINGS
                       if k not in overrides and k != "seed" and k in echo and echo[k] != today.get(k)}
+        # A setting younger than the runs counts as its legacy value there (the rolling model: the spring).
+        overrides |= {k: spec.legacy for k, spec in contract.SETTINGS.items()
+                      if k not in overrides and k not in echo and spec.legacy is not None
+                      and spec.legacy != today.get(k)}
     options = driver.RunOptions(profile=first["profile"], overrides=overrides, workers=1)
     monkeypatch.setenv(driver.COMMAND_ENV, "false")  # anything that runs would fail
     return driver.run_design(folder / "design.csv", folder, options, stream=open("/dev/null", "w"))
