@@ -167,7 +167,7 @@ def test_liggghts_runs_in_workdir_and_is_parsed(tmp_path, monkeypatch):
 
 def test_yade_worker_runs_in_workdir(tmp_path, monkeypatch):
     fake = tmp_path / "python3"
-    fake.write_text('#!/bin/sh\ntouch stray.txt\nwhile [ "$1" != "--worker-out" ]; do shift; done\n'
+    fake.write_text('#!/bin/sh\ntouch stray.txt\nwhile [ "$1" != "--out" ]; do shift; done\n'
                     'echo \'{"code": "yade", "median_steps_per_s": 1.0}\' > "$2"\n')
     fake.chmod(0o755)
     monkeypatch.setattr(B, "YADE_PYTHON", fake)

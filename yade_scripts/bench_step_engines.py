@@ -2,7 +2,7 @@
 
 Usage (Debian's python3, module form of yade: no network port)::
 
-    OMP_NUM_THREADS=1 PYTHONPATH=yade_scripts /usr/bin/python3 benchmarks/bench_step_engines.py RUN_FOLDER [--steps 1500]
+    OMP_NUM_THREADS=1 /usr/bin/python3 yade_scripts/bench_step_engines.py RUN_FOLDER [--steps 1500]
 
 RUN_FOLDER is a run folder holding ``input.json`` and ``checkpoint.yade.gz`` (a run in
 flight or stopped).  The two files are copied to a temporary folder, the copy is resumed
@@ -22,7 +22,7 @@ import tempfile
 import time
 from pathlib import Path
 
-import repose as R  # yade_scripts/, given on PYTHONPATH
+import repose as R  # this script's folder, yade_scripts/, is on sys.path
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,8 +1,8 @@
 """Cost of the rolling pass on a heap: every step against every 20 and none, or EDEM's torque's.
 
-Usage (Debian's python3, module form of yade: no network port; yade_scripts/ on its path)::
+Usage (Debian's python3, module form of yade: no network port)::
 
-    PYTHONPATH=yade_scripts /usr/bin/python3 benchmarks/bench_rolling_fix.py CHECKPOINT PARAMS.json \
+    /usr/bin/python3 yade_scripts/bench_rolling_fix.py CHECKPOINT PARAMS.json \
         [--steps 200] [--repeats 5] [--rings N] [--set spring|edem]
 
 ``--set edem``: the study's rolling (EDEM's torque, ``rolling_model`` 2) with its pass every
@@ -38,7 +38,7 @@ import sys
 import time
 from pathlib import Path
 
-import params as P  # yade_scripts/, given on PYTHONPATH
+import params as P  # this script's folder, yade_scripts/, is on sys.path
 import quinoa as Q
 
 VARIANTS = {"every_step": 1, "every_20": 20, "none": None, "visit_only": 1}
