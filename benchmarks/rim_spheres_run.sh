@@ -1,12 +1,12 @@
 #!/bin/bash
 # The runs of yade_scripts/BENCH_TESTS.md, "Shape of the rim: n spheres" (tiny profile, seed 1).
-# Each job: NAME then the arguments of bench_tests.py (run with --profile tiny, nice -n 19).  A job writes NAME.json (the script's JSON
-# line) and NAME.time (wall, user and system seconds of /usr/bin/time; created when the job starts,
-# so that two runners never take the same job).
-# Usage: results/bench_tests/rim_spheres/run.sh [JOBS-IN-PARALLEL] [NAME-FILTER-REGEX]
+# Each job: NAME then the arguments of bench_tests.py (run with --profile tiny, nice -n 19).  A job writes
+# results/bench_tests/rim_spheres/NAME.json (the script's JSON line) and NAME.time (wall, user and system
+# seconds of /usr/bin/time; created when the job starts, so that two runners never take the same job).
+# Usage: benchmarks/rim_spheres_run.sh [JOBS-IN-PARALLEL] [NAME-FILTER-REGEX]
 set -euo pipefail
-here=$(cd "$(dirname "$0")" && pwd)
-repo=$(cd "$here/../../.." && pwd)
+repo=$(cd "$(dirname "$0")/.." && pwd)
+here="$repo/results/bench_tests/rim_spheres"
 par=${1:-4}
 filter=${2:-.}
 jobs() {  # the theory check first, then the rolling lines, sliding, drops; the glued-plate planar runs last

@@ -1,7 +1,8 @@
-"""Tables of "Shape of the rim: n spheres" (yade_scripts/BENCH_TESTS.md) from the JSON outputs here.
+"""Tables of "Shape of the rim: n spheres" (yade_scripts/BENCH_TESTS.md) from the jobs' JSON outputs.
 
-Usage: python3 results/bench_tests/rim_spheres/summarize.py   (standard library only)
-Writes summary.json beside this file and prints the tables in Markdown.
+Usage: python3 benchmarks/rim_spheres_summary.py [FOLDER]   (standard library only)
+FOLDER (default results/bench_tests/rim_spheres) holds the outputs of benchmarks/rim_spheres_run.sh;
+writes FOLDER/summary.json and prints the tables in Markdown.
 """
 from __future__ import annotations
 
@@ -9,9 +10,10 @@ import json
 import math
 import re
 import statistics as st
+import sys
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
+FOLDER = Path(__file__).resolve().parents[1] / "results" / "bench_tests" / "rim_spheres"
 TARGET = {"qq": 0.141, "qp": 0.124}          # the lab's rolling coefficients (paper)
 INPUT = {"sliding": {"qq": 0.468, "qp": 0.545}, "drop": {"qq": 0.347, "qp": 0.455}}
 
@@ -44,20 +46,21 @@ def fit(xs: list[float], ys: list[float]) -> dict:
             "points": n}
 
 
-def load() -> dict:
+def load(folder: Path) -> dict:
     runs = {}
-    for f in sorted(HERE.glob("*.json")):
+    for f in sorted(folder.glob("*.json")):
         if f.name == "summary.json":
             continue
         r = json.loads(f.read_text())
-        t = (HERE / f"{f.stem}.time").read_text().split()
+        t = (folder / f"{f.stem}.time").read_text().split()
         r["_wall"], r["_cpu"] = float(t[0]), float(t[1]) + float(t[2])
         runs[f.stem] = r
     return runs
 
 
-def main() -> None:
-    runs = load()
+def main(argv: list[str]) -> None:
+    folder = Path(argv[0]).resolve() if argv else FOLDER
+    runs = load(folder)
     out: dict = {"theory_check": {}, "planar_random_spin": {}, "broadside_line": {}, "rolling_line": {},
                  "sliding": {}, "drop": {}, "drop_one_pose": {}, "planar_qq": {}, "times": {}}
     for name, r in runs.items():
@@ -126,7 +129,7 @@ def main() -> None:
         for pair in ("qp",):
             need = (TARGET[pair] - b["floor"]) / b["slope"]
             b["mu_r_for_lab"] = need if need >= 0 else None
-    (HERE / "summary.json").write_text(json.dumps(out, indent=1))
+    (folder / "summary.json").write_text(json.dumps(out, indent=1))
     f3 = lambda v: "—" if v is None else f"{v:.3f}"  # noqa: E731
     f4 = lambda v: "—" if v is None else f"{v:.4f}"  # noqa: E731
     pm = lambda m, f=f3: "—" if m["mean"] is None else f"{f(m['mean'])} ± {f(m['sd'])} ({m['n']})"  # noqa: E731
@@ -178,4 +181,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])
