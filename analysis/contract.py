@@ -12,8 +12,9 @@ declarations to the package:
   :data:`REDUCED_HEAP`), validation (:func:`resolve`, :class:`ParamError`) and the one
   "same run?" check (:func:`same_run`);
 * the result keys of ``result.json`` (:data:`RESULT_COLUMNS`, :data:`RESPONSE`);
-* the measured values (:func:`measured_angle`, :func:`measured_coefficients`) and the
-  paper's reference values (:data:`PAPER`, :data:`PAPER_OPTIMUM`).
+* the measured values (:func:`measured_angle`, :func:`measured_coefficients`, from
+  ``doe_tables/measured.csv``) and the paper's results (:data:`PAPER`, :data:`PAPER_OPTIMUM`,
+  :func:`eq5`, from ``doe_tables/reference.csv``).
 
 ``tests/test_layers.py`` fails when any other module of ``analysis/``, ``tests/`` or
 ``benchmarks/`` reads ``yade_scripts/`` itself; tests of the scripts' pure-Python
@@ -31,6 +32,7 @@ from typing import Any
 
 import pandas as pd
 
+from analysis import reference
 from analysis.measured import load_measured, lookup
 from analysis.paths import FACTORS_CSV, MEASURED_CSV, YADE_SCRIPTS
 from analysis.tables import read_factors
@@ -39,7 +41,7 @@ __all__ = [
     "ContractError", "yade_module", "yade_env", "params", "FACTORS", "FACTOR_NAMES", "SETTINGS", "SPECS", "PROFILES",
     "DEFAULT_PROFILE", "REDUCED_HEAP", "ParamError", "resolve", "same_run", "RESULT_COLUMNS", "RESPONSE", "readings",
     "factors", "check_factors", "middle_levels", "measured_angle", "measured_coefficients", "MEASURED_OF",
-    "PAPER", "PAPER_OPTIMUM",
+    "PAPER", "PAPER_OPTIMUM", "EQ5_TERMS", "eq5",
 ]
 
 
@@ -230,25 +232,53 @@ def measured_coefficients(path: Path | str = MEASURED_CSV) -> dict[str, float]:
     return {t.at[sym, "name"]: lookup(measured, q, pair) for sym, (q, pair) in MEASURED_OF.items()}
 
 
-# The paper's results (source in each comment).
-PAPER: dict[str, Any] = {
-    "significant": ["E", "F", "G"],  # Table 4 and the text after it
-    # Table 4: effects [deg] and contributions [%] (C's effect as printed; its SS gives -1.655)
-    "effect": {"A": -0.14, "B": 0.48, "C": -1.62, "D": -1.80, "E": 10.79, "F": 3.62, "G": 9.21, "H": 2.19},
-    "contribution_pct": {"A": 0.01, "B": 0.10, "C": 1.16, "D": 1.38, "E": 49.14, "F": 5.53, "G": 35.82, "H": 2.03},
-    "best_step": 2,  # Table 5: E 0.3, F 0.38, G 0.07, relative error 2.07 %
-    "best_step_point": {"E": 0.30, "F": 0.38, "G": 0.07},
-    "bbd_levels": {"E": (0.20, 0.40), "F": (0.31, 0.45), "G": (0.04, 0.10)},  # Table 6: steps 1 and 3
-    "reduced_terms": ["E", "F", "G", "E:F", "E:G", "E^2", "F^2"],  # Table 8
-    "reduced_fit": {"r2": 0.994, "r2_adj": 0.987, "r2_pred": 0.955, "cv_pct": 1.39, "adeq_precision": 41.084,
-                    "lack_of_fit_p": 0.1347},  # Table 8
-    # Eq. (5), actual units
-    "equation": "θ = −14.25 + 37.88E + 133.56F + 7.25G + 72.50EF + 175.83EG − 66.69E² − 173.86F²",
-    "optimum": {"E": 0.26, "F": 0.38, "G": 0.08},  # abstract, conclusions
-    "middle": {"A": 0.25, "B": 0.36, "C": 0.38, "D": 0.50, "H": 0.11},  # the text after Table 4
-    "verification": [28.55, 28.05, 28.37],  # text after Fig. 6: mean 28.32, "average error 0.86 %"
-    "mean_relative_error_pct": 0.86,
-}
+# Eq. (5)'s terms in the paper's order, and their rows of doe_tables/reference.csv.
+EQ5_TERMS: dict[str, str] = {"1": "paper_eq5_1", "E": "paper_eq5_E", "F": "paper_eq5_F", "G": "paper_eq5_G",
+                             "E:F": "paper_eq5_EF", "E:G": "paper_eq5_EG", "E^2": "paper_eq5_E2", "F^2": "paper_eq5_F2"}
+
+
+def eq5() -> dict[str, float]:
+    """The coefficients of the paper's reduced Eq. (5) [deg per actual unit], by term (``1`` the intercept)."""
+    return {term: reference.value(row) for term, row in EQ5_TERMS.items()}
+
+
+def _eq5_text(coef: dict[str, float]) -> str:
+    """Eq. (5) as the paper prints it: θ = −14.25 + 37.88E + … − 173.86F²."""
+    shown = {"1": "", "E:F": "EF", "E:G": "EG", "E^2": "E²", "F^2": "F²"}
+    text = f"θ = {'−' if coef['1'] < 0 else ''}{abs(coef['1']):.2f}"
+    for term, c in list(coef.items())[1:]:
+        text += f" {'−' if c < 0 else '+'} {abs(c):.2f}{shown.get(term, term)}"
+    return text
+
+
+def _by_symbol(prefix: str, symbols: str) -> dict[str, float]:
+    return {s: reference.value(f"{prefix}_{s}") for s in symbols}
+
+
+def _paper() -> dict[str, Any]:
+    """The paper's results from ``doe_tables/reference.csv`` (each row names its table or section)."""
+    coef = eq5()
+    return {
+        "significant": ["E", "F", "G"],  # the text after Table 4 (a finding, not a number)
+        "effect": _by_symbol("paper_effect", "ABCDEFGH"),  # Table 4 [deg]
+        "contribution_pct": _by_symbol("paper_contribution", "ABCDEFGH"),  # Table 4 [%]
+        "best_step": int(reference.value("paper_best_step")),  # Table 5
+        "best_step_point": _by_symbol("paper_best_step", "EFG"),
+        "bbd_levels": {s: (reference.value(f"paper_bbd_low_{s}"), reference.value(f"paper_bbd_high_{s}"))
+                       for s in "EFG"},  # Table 6
+        "reduced_terms": [t for t in coef if t != "1"],  # Table 8 = Eq. (5)'s terms
+        "reduced_fit": {k: reference.value(f"paper_reduced_{k}")
+                        for k in ("r2", "r2_adj", "r2_pred", "cv_pct", "adeq_precision", "lack_of_fit_p")},
+        "equation": _eq5_text(coef),
+        "optimum": _by_symbol("paper_optimum", "EFG"),
+        "middle": _by_symbol("paper_middle", "ABCDH"),
+        "verification": [reference.value(f"paper_verification_{i}") for i in (1, 2, 3)],
+        "mean_relative_error_pct": reference.value("paper_mean_relative_error_pct"),
+    }
+
+
+# The paper's results (sources in doe_tables/reference.csv), in the shape the report reads.
+PAPER: dict[str, Any] = _paper()
 
 
 def _paper_optimum() -> dict[str, float]:

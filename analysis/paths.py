@@ -11,6 +11,7 @@ BENCHMARKS: Path = ROOT / "benchmarks"
 
 FACTORS_CSV: Path = DOE_TABLES / "factors.csv"
 MEASURED_CSV: Path = DOE_TABLES / "measured.csv"
+REFERENCE_CSV: Path = DOE_TABLES / "reference.csv"  # the paper's reported results (analysis/reference.py)
 REPOSE_SCRIPT: Path = YADE_SCRIPTS / "repose.py"
 RUN_ALL: Path = ROOT / "run_all.sh"  # the whole study (set-up, then the stages of analysis/study/stages/)
 

@@ -1,4 +1,4 @@
-"""Runs needed and error reached: the sequential calibration vs. the paper's full chain, on analytic analytic_response.
+"""Runs needed and error reached: the sequential calibration vs. the paper's full chain, on analytic responses.
 
 Usage::
 
@@ -108,7 +108,7 @@ def full_chain(fake: analytic_response.Response, factors: pd.DataFrame, seed: in
 
 def sequential(fake_name: str, factors: pd.DataFrame, seed: int, region: str, budget: int = 12) -> dict[str, Any]:
     """``analysis.study.calibrate`` with its defaults on ``region``, in a throw-away folder."""
-    fake = analytic_response.get_response(fake_name)
+    fake = calibrate.analytic_responses()[fake_name]
     settings = calibrate.make_settings(factors, TARGET, region=region, budget=budget, seed=seed, backend="analytic",
                                        fake=fake_name)
     with tempfile.TemporaryDirectory() as tmp:
@@ -126,7 +126,7 @@ METHODS = {
     "sequential (bbd)": lambda name, factors, seed: sequential(name, factors, seed, "bbd"),
     "sequential (bbd), budget 9": lambda name, factors, seed: sequential(name, factors, seed, "bbd", 9),
     "sequential (table2)": lambda name, factors, seed: sequential(name, factors, seed, "table2"),
-    "full chain": lambda name, factors, seed: full_chain(analytic_response.get_response(name), factors, seed),
+    "full chain": lambda name, factors, seed: full_chain(calibrate.analytic_responses()[name], factors, seed),
 }
 
 
@@ -172,8 +172,8 @@ def markdown(summary: dict[str, dict[str, Any]], command: str, seeds: int, wall_
                      for k in ("true_error_pct", "verify_error_pct", "paper_error_pct")]
             lines.append(f"| {fake_name} | {method} | {s['runs_median']:g}, {s['runs_max']} | "
                          f"{100 * s['chose_EFG']:.0f} % | " + " | ".join(cells) + f" | {s['n_failed']} |")
-    noise = ", ".join(f"{n}: sd {analytic_response.RESPONSES[n].noise_sd:g} deg" for n in summary)
-    ceiling = ", ".join(f"{n}: {100 * (2 * stats.norm.cdf(0.2814 * np.sqrt(3) / analytic_response.RESPONSES[n].noise_sd) - 1):.0f} %"
+    noise = ", ".join(f"{n}: sd {calibrate.analytic_responses()[n].noise_sd:g} deg" for n in summary)
+    ceiling = ", ".join(f"{n}: {100 * (2 * stats.norm.cdf(0.2814 * np.sqrt(3) / calibrate.analytic_responses()[n].noise_sd) - 1):.0f} %"
                         for n in summary)
     lines += ["", f"Seed-to-seed noise: {noise}. Share of seeds a perfect point would pass with 3 verification "
               f"runs: {ceiling}.", ""]
@@ -184,13 +184,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
     parser.add_argument("--seeds", type=int, default=100, help="seeds per fake and method (default %(default)s)")
-    parser.add_argument("--fakes", default=",".join(analytic_response.RESPONSES), help="fakes to use (default %(default)s)")
+    parser.add_argument("--fakes", default=",".join(analytic_response.NAMES), help="fakes to use (default %(default)s)")
     parser.add_argument("--out", type=Path, default=OUT_DEFAULT, help="folder of the JSON and Markdown outputs")
     args = parser.parse_args(argv)
     factors = contract.factors()
-    names = [n.strip() for n in args.analytic_response.split(",")]
+    names = [n.strip() for n in args.fakes.split(",")]
     for n in names:
-        analytic_response.get_response(n)
+        analytic_response.check_name(n)
     t0 = time.time()
     records: dict[str, dict[str, list[dict[str, Any]]]] = {}
     summary: dict[str, dict[str, Any]] = {}

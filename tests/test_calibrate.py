@@ -36,7 +36,7 @@ def run(tmp: Path, s: calibrate.Settings, simulator=None) -> dict:
 
 def true_angle(point: dict[str, float], fake: str = "paper") -> float:
     params = {row["name"]: [point.get(sym, row["centre"])] for sym, row in FACTORS.iterrows()}
-    return float(analytic_response.RESPONSES[fake].true_angle(pd.DataFrame(params))[0])
+    return float(calibrate.analytic_responses()[fake].true_angle(pd.DataFrame(params))[0])
 
 
 FAKE_REPOSE = f"{sys.executable} {Path(__file__).parent / 'fake_repose.py'}"
@@ -86,7 +86,7 @@ def test_reaches_target_within_budget_on_most_seeds(tmp_path, noise_sd, n_seeds)
     - Each seed's verification mean is that of runs at the chosen point: within 4 sd of the mean
       of 3 runs (σ/√3) of the noise-free angle there (36 seeds: a false alarm has p ≈ 0.002).
     """
-    fake = analytic_response.RESPONSES["paper"]
+    fake = calibrate.analytic_responses()["paper"]
     perfect = perfect_pass_rate(noise_sd)
     assert perfect == pytest.approx({0.5: 0.670, 0.25: 0.949}[noise_sd], abs=0.001)
     reached, true_ok = [], []

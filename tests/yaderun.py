@@ -11,11 +11,10 @@ from analysis.paths import YADE_PYTHON, YADE_SCRIPTS
 
 MIDDLE = contract.middle_levels()  # Table 2's middle levels (doe_tables/factors.csv)
 
-# The paper's measured coefficients, bench_tests.py's default inputs (seed paper, "Determination
-# of the friction coefficient" / "... restitution coefficient"), Poisson's ratios at Table 2's middle.
-MEASURED_INPUTS = {"poisson_quinoa": 0.25, "poisson_pla": 0.36, "restitution_qq": 0.347,
-                   "restitution_qp": 0.455, "mu_s_qq": 0.468, "mu_s_qp": 0.545, "mu_r_qq": 0.141,
-                   "mu_r_qp": 0.124}
+# bench_tests.py's default inputs: the paper's measured coefficients (doe_tables/measured.csv),
+# Poisson's ratios at Table 2's middle levels.
+MEASURED_INPUTS: dict[str, float] = {"poisson_quinoa": MIDDLE["poisson_quinoa"], "poisson_pla": MIDDLE["poisson_pla"],
+                                     **contract.measured_coefficients()}
 
 
 def run_script(name: str, *args: str, timeout: float = 900) -> subprocess.CompletedProcess:

@@ -11,8 +11,8 @@ Usage (module form of yade: opens no network port; prints one JSON object)::
 Every scene is built with ``quinoa.Model`` -- the grain, materials, Hertz-Mindlin
 functors, clump mass fix and quinoa-PLA rolling correction of the repose test.
 Without ``--params`` the inputs are the paper's measured coefficients (static
-friction 0.468 / 0.545, rolling friction 0.141 / 0.124, restitution 0.347 /
-0.455 for quinoa-quinoa / quinoa-PLA) and Table 2's middle Poisson's ratios;
+friction, rolling friction, restitution of quinoa-quinoa and quinoa-PLA, read from
+``doe_tables/measured.csv``) and Table 2's middle Poisson's ratios;
 the profile (default ``paper``) supplies moduli, density, grain size and the
 time-step fraction.  Each test is then measured the lab's way and reported
 beside its input coefficient and the paper's measurement.
@@ -53,6 +53,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import params as P  # noqa: E402  (pure Python: validation before yade loads)
+import reference as R  # noqa: E402  (pure Python: doe_tables/measured.csv)
 import quinoa as Q  # noqa: E402
 import numpy as np  # noqa: E402
 from yade import Quaternion, Vector3  # noqa: E402
@@ -61,24 +62,26 @@ from yade.wrapper import InsertionSortCollider, NewtonIntegrator, PyRunner  # no
 O = Q.O
 MAIN = sys.modules["__main__"].__dict__  # PyRunner commands are evaluated in __main__
 
-# The paper's measurements (seed paper, "Determination of the friction coefficient" and
-# "... restitution coefficient"; 20 repeats each) and the input each test replicates.
-MEASURED: dict[tuple[str, str], float] = {
-    ("sliding", "qq"): 0.468, ("sliding", "qp"): 0.545,
-    ("rolling", "qq"): 0.141, ("rolling", "qp"): 0.124,
-    ("drop", "qq"): 0.347, ("drop", "qp"): 0.455,
+# The paper's measurement each test replicates: its row of doe_tables/measured.csv (seed paper,
+# "Determination of the friction coefficient" and "... restitution coefficient").
+MEASUREMENT_ID: dict[tuple[str, str], str] = {
+    ("sliding", "qq"): "static_friction_qq", ("sliding", "qp"): "static_friction_qp",
+    ("rolling", "qq"): "rolling_friction_qq", ("rolling", "qp"): "rolling_friction_qp",
+    ("drop", "qq"): "restitution_qq", ("drop", "qp"): "restitution_qp",
 }
+MEASURED: dict[tuple[str, str], float] = {test: R.measured(mid) for test, mid in MEASUREMENT_ID.items()}
+PAPER_REPEATS: dict[tuple[str, str], int] = {
+    test: int(R.measured_row(mid)["n_repeats"]) for test, mid in MEASUREMENT_ID.items()}
+# The input each test replicates.
 INPUT_KEY: dict[tuple[str, str], str] = {
     ("sliding", "qq"): "mu_s_qq", ("sliding", "qp"): "mu_s_qp",
     ("rolling", "qq"): "mu_r_qq", ("rolling", "qp"): "mu_r_qp",
     ("drop", "qq"): "restitution_qq", ("drop", "qp"): "restitution_qp",
 }
-PAPER_REPEATS = 20
 # Default inputs: the measured coefficients, Poisson's ratios at Table 2's middle levels.
 MEASURED_INPUTS: dict[str, float] = {
     "poisson_quinoa": P.TABLE2_MIDDLE["poisson_quinoa"], "poisson_pla": P.TABLE2_MIDDLE["poisson_pla"],
-    "restitution_qq": 0.347, "restitution_qp": 0.455, "mu_s_qq": 0.468, "mu_s_qp": 0.545,
-    "mu_r_qq": 0.141, "mu_r_qp": 0.124,
+    **{INPUT_KEY[test]: value for test, value in MEASURED.items()},
 }
 
 # -- protocol (every length in grain lengths L unless the name says otherwise) -----------
@@ -651,7 +654,7 @@ def run_test(test: str, pair: str, p: dict, repeats: int, proto: Protocol) -> di
     key = INPUT_KEY[(test, pair)]
     out: dict = {"test": test, "pair": pair, "profile": p["profile"], "seed": p["seed"], "repeats": repeats,
                  "orientation": proto.orientation, "input": {"name": key, "value": p[key]},
-                 "paper_measured": {"value": MEASURED[(test, pair)], "repeats": PAPER_REPEATS},
+                 "paper_measured": {"value": MEASURED[(test, pair)], "repeats": PAPER_REPEATS[(test, pair)]},
                  "rolling_arm_m": m.arm}
     if test == "drop":
         out["model"] = stats([r["e"] for r in detail])

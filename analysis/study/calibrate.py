@@ -271,7 +271,7 @@ def make_settings(
     if backend not in BACKENDS:
         raise InputError(f"backend {backend!r}: allowed are {', '.join(BACKENDS)}")
     if backend == "analytic":
-        analytic_response.get_response(fake)
+        analytic_response.check_name(fake)
         if profile is not None:
             raise InputError("--profile: only the driver backend runs profiles")
     elif profile is not None and profile not in driver_profiles():
@@ -707,9 +707,36 @@ class BackendError(InputError):
     """The simulator failed or answered out of contract; the command line reports it in one line (exit 2)."""
 
 
+def analytic_inputs(factors_csv: Path | None = None) -> analytic_response.ResponseInputs:
+    """The numbers of the analytic responses: Table 2's coding, Eq. (5) and Table 4's effects.
+
+    Parameters
+    ----------
+    factors_csv
+        The factors table (default ``doe_tables/factors.csv``), for the coding; Eq. (5) and
+        Table 4 come from ``doe_tables/reference.csv`` (:data:`analysis.contract.PAPER`).
+
+    Returns
+    -------
+    analysis.stats.analytic_response.ResponseInputs
+        Table 4's effects of the factors outside Eq. (5) (A, B, C, D, H), by parameter name.
+    """
+    t = contract.factors() if factors_csv is None else contract.factors(factors_csv)
+    coding = analytic_response.Coding(dict(zip(t["name"], t["centre"].astype(float))),
+                                      dict(zip(t["name"], t["half_range"].astype(float))))
+    effects = {t.at[sym, "name"]: contract.PAPER["effect"][sym] for sym in t.index if sym not in ("E", "F", "G")}
+    return analytic_response.ResponseInputs(coding, contract.eq5(), effects)
+
+
+def analytic_responses() -> dict[str, analytic_response.Response]:
+    """The analytic responses (:mod:`analysis.stats.analytic_response`) on the committed tables, by name."""
+    return analytic_response.responses(analytic_inputs())
+
+
 def analytic_simulator(name: str) -> Simulator:
     """The analytic response ``name`` of :mod:`analysis.stats.analytic_response` as a :data:`Simulator`."""
-    response = analytic_response.get_response(name)
+    analytic_response.check_name(name)
+    response = analytic_responses()[name]
     return lambda rows: analytic_response.simulate(response, rows)
 
 

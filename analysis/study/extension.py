@@ -14,15 +14,15 @@ is judged.
 Per coefficient (the reasons are in ``yade_scripts/BENCH_TESTS.md``):
 
 * rolling friction, quinoa-PLA: the inclined-plane rolling test on PLA (grain on its
-  rim, random spin), inverted at the measured 0.124;
+  rim, random spin), inverted at the measured value;
 * rolling friction, quinoa-quinoa: the same flat-surface relation, inverted at the
-  measured 0.141 -- the glued-grain plate of the model is a layer of pockets that no
+  measured value -- the glued-grain plate of the model is a layer of pockets that no
   rolling coefficient frees a grain from, so it cannot be inverted; the rolling arm is
   the member radius in both pairs (``quinoa.Model``), so the rim's share transfers;
 * restitution: the drop test on the *direct* collisions only, as the paper analysed
   its films ("the grains that experienced a direct collision were analysed"): quinoa-PLA
-  inverted at 0.455; on the glued-grain plate the model has almost no direct collision,
-  so quinoa-quinoa keeps the measured 0.347 (flagged ``inverted: false``);
+  inverted at the measured value; on the glued-grain plate the model has almost no direct
+  collision, so quinoa-quinoa keeps the measured value (flagged ``inverted: false``);
 * static friction: the measured values as they are -- the sliding test on PLA returns
   its input, and glued-plate sliding is pocket geometry (no inversion possible);
 * Poisson's ratios: Table 2's middle levels (not measured).
@@ -92,6 +92,8 @@ class Inversion:
     note: str
 
 
+# The drop relations are run from the measured restitution (the committed doe_tables/measured.csv) up.
+_MEASURED = contract.measured_coefficients()
 INVERSIONS = (
     Inversion("mu_r_qp", "rolling", "qp", "rolling_friction", "quinoa-PLA", (0.03, 0.10, 0.19), "rolling",
               "model", 2, "inclined-plane rolling on PLA, grain on its rim, random spin"),
@@ -99,9 +101,9 @@ INVERSIONS = (
               "model", 2,
               "the flat-surface rolling relation (as on PLA) inverted at the quinoa-quinoa measurement: "
               "the model's glued-grain plate is a layer of pockets that no rolling coefficient frees a grain from"),
-    Inversion("restitution_qp", "drop", "qp", "restitution", "quinoa-PLA", (0.455, 0.65), "restitution",
+    Inversion("restitution_qp", "drop", "qp", "restitution", "quinoa-PLA", (_MEASURED["restitution_qp"], 0.65), "restitution",
               "model_direct_only", 3, "drop on PLA, e = sqrt(h/H), direct collisions only (the paper's protocol)"),
-    Inversion("restitution_qq", "drop", "qq", "restitution", "quinoa-quinoa", (0.347, 0.65), "restitution",
+    Inversion("restitution_qq", "drop", "qq", "restitution", "quinoa-quinoa", (_MEASURED["restitution_qq"], 0.65), "restitution",
               "model_direct_only", 3,
               "drop on a glued-grain plate, e = sqrt(h/H), direct collisions only (the paper's protocol)"),
 )
