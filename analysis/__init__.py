@@ -4,7 +4,8 @@ Layers, each importing only those above it in this list (``tests/test_layers.py`
 
 base      ``paths`` (every path, from the repository root), ``errors`` (``InputError``:
           bad input, exit 2), ``tables`` (reading and checking CSV tables), ``measured``
-          (``doe_tables/measured.csv``), ``fileio`` (the atomic write), ``provenance``
+          (``doe_tables/measured.csv``), ``reference`` (``doe_tables/reference.csv``: the
+          paper's reported results), ``fileio`` (the atomic write), ``provenance``
           (the commit behind a file) and ``contract`` (the one bridge to
           ``yade_scripts/params.py``: factors, settings, same_run, result keys, measured
           and reference values)

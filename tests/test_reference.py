@@ -6,6 +6,7 @@ against what the code used before (issue 33, joint 3).
 """
 from __future__ import annotations
 
+import ast
 import json
 import subprocess
 from pathlib import Path
@@ -170,8 +171,11 @@ def test_the_analytic_responses_take_their_numbers_as_arguments() -> None:
 
 
 def test_the_stats_module_no_longer_imports_the_contract() -> None:
-    source = Path(analytic_response.__file__).read_text(encoding="utf-8")
-    assert "contract" not in source.split('"""', 2)[2].split("__all__")[0]
+    """Joint 4: the contract runs params.py and reads factors.csv on import; the pure module takes arguments."""
+    tree = ast.parse(Path(analytic_response.__file__).read_text(encoding="utf-8"))
+    imported = {a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) for a in n.names}
+    imported |= {n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    assert not {"contract", "analysis.contract", "reference", "analysis.reference"} & imported
 
 
 @pytest.mark.yade
