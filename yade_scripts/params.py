@@ -5,7 +5,8 @@ package can validate a parameter set the same way.
 
 A parameter file (JSON object) must give the eight Table-2 factors A-H; every
 other key is optional and falls back on the named profile (``profile``, default
-``paper``).  Unknown keys are errors, so a typo never silently runs the default.
+``DEFAULT_PROFILE`` below; docs/model.md "Profiles").  Unknown keys are errors, so a
+typo never silently runs the default.  Example: docs/examples/params_tiny.json.
 """
 from __future__ import annotations
 
@@ -137,11 +138,12 @@ _PAPER: dict[str, Any] = {
     "chassis_diameter": 50e-3,
     "outlet_diameter": 10e-3,
     "outlet_height": 50e-3,
-    "funnel_top_diameter": 40e-3,      # not in the paper: see README "Geometry"
-    "funnel_half_angle_deg": 30.0,     # not in the paper: see README "Geometry"
+    "funnel_top_diameter": 40e-3,      # not in the paper: see docs/model.md "Geometry"
+    "funnel_half_angle_deg": 30.0,     # not in the paper: see docs/model.md "Geometry"
     # The lab pours the sample into the funnel: the heap is fed at the outlet's dense
     # discharge (Beverloo, ~2,900 grains/s).  3,000/s passes the funnel as a dilute
-    # stream (about 290 grains in it; 5,000/s also stayed dilute): see README "Speed".
+    # stream (about 290 grains in it; 5,000/s also stayed dilute): see docs/model.md
+    # "Generation and stop".
     "generation_rate": 3000.0,
     "full_heap_ratio": 0.05,           # n_grains is a cap: a full heap on 50 mm needs fewer
     "full_heap_window_s": 0.2,
@@ -178,7 +180,7 @@ _TINY: dict[str, Any] = _PAPER | {
 }
 
 # `fast`: the paper's geometry, grains and contact inputs with the savings that leave the
-# angle where it is (benchmarks/fidelity.py measures each; README "Speed"): soft grains
+# angle where it is (benchmarks/fidelity.py measures each; docs/speed.md): soft grains
 # (E = 2 / 12 MPa, the paper's quinoa:PLA ratio kept near 6).  The time step stays at
 # 0.25 T_R: at 0.35 fewer grains stayed on a small chassis, at 0.50 a heap blew apart.
 _FAST: dict[str, Any] = _PAPER | {
@@ -188,7 +190,7 @@ _FAST: dict[str, Any] = _PAPER | {
 
 # `mid`: between the two, E = 20 / 120 MPa, a step sqrt(10) = 3.2 times shorter than
 # `fast`'s (the old model's modulus study put 20 MPa nearer `paper` than 2 MPa, within its
-# noise).  Issue 18's comparison measures it beside `fast`.
+# noise).  The profile comparison (DEFAULT_PROFILE below) measures it beside `fast`.
 _MID: dict[str, Any] = _PAPER | {
     "young_quinoa": 20e6,
     "young_pla": 120e6,
@@ -202,7 +204,7 @@ PROFILES: dict[str, dict[str, Any]] = {"paper": _PAPER, "fast": _FAST, "mid": _M
 # the full 50 mm drop a 20 mm chassis holds no heap at the low point (4 of 975 grains stayed).
 REDUCED_HEAP: dict[str, Any] = {"chassis_diameter": 0.02, "outlet_height": 0.01,
                                 "funnel_top_diameter": 0.024, "n_grains": 600}
-# `paper` until the comparison on the fixed model decides (issue 32).  The rule
+# `paper` until the comparison under EDEM's rolling torque (rolling_model 2) decides.  The rule
 # (analysis.study.fidelity.choose_profile): the cheapest profile whose mean paired difference to
 # `paper` is within +-1 deg at both design points (benchmarks/fidelity.py --study profile --out
 # results/profile_check --target-ci 1; reduced heap, apex angle, >= 24 seed pairs a point).  On the
