@@ -287,9 +287,10 @@ def test_dask_local_cluster_same_folders_resume_and_failures(fake, tmp_path, mon
     d = design(tmp_path, 5)
     out = tmp_path / "pb"
     # Listeners on the loopback only: nothing reachable from outside this machine.
+    # The test's own client is not the default one: the command line has none either.
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address="127.0.0.1:0") as cluster, \
-            distributed.Client(cluster.scheduler_address) as client:
+            distributed.Client(cluster.scheduler_address, set_as_default=False) as client:
         workers = set(client.run(os.getpid).values())
         assert len(workers) == 2
         for pid in [os.getpid(), *workers]:

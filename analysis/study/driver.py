@@ -769,7 +769,9 @@ def _run_dask(specs: list[RunSpec], address: str, finished: Callable[[dict[str, 
         tag = f"{os.getpid()}-{time.time_ns()}"  # task keys unique per driver call
         futures = {client.submit(run_row, s, pure=False, key=f"quinoa-run-{s.run_id}-{tag}"): s for s in specs}
         try:
-            for fut in dask_completed(list(futures)):
+            # This client's loop: with set_as_default=False there is no default client to find
+            # (the command line has none; a test that holds one hid it).
+            for fut in dask_completed(list(futures), loop=client.loop):
                 spec = futures[fut]
                 try:
                     outcome = fut.result()
