@@ -21,7 +21,7 @@ pass's cost that only finds the contacts to correct -- and
 ``--steps`` steps are timed, the variants in turn, ``--repeats`` times (the same scene
 and load for all; the scene moves on between repeats, so each repeat times a slightly
 later heap).  Prints one JSON object: median wall and CPU seconds per step of each
-variant and the ratios to ``none`` and to ``every_20`` (the period before issue 18); on
+variant and the ratios to ``none`` and to ``every_20`` (the pass's period before it ran every step); on
 a loaded machine the CPU figures are the ones to read.  It also prints the pass's own CPU
 per step as the runs count it (``rolling_fix_cpu_s``, a ``process_time`` around the pass)
 beside the every-step-minus-none difference, to show whether that counter holds all the

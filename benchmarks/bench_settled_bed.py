@@ -114,8 +114,8 @@ class Case:
         and the JSON says ``settled: false``).
     settle_dt_factor : float
         Time step while settling, as a multiple of ``dt`` (2: 0.40 T_R at 20 MPa; only
-        the warm-up and timed runs use ``dt``).  The study's own evidence (README,
-        "Time step") is that 0.35 T_R already changed a heap and 0.50 T_R blew one
+        the warm-up and timed runs use ``dt``).  The study's own evidence (docs/speed.md,
+        "Savings that could move the angle") is that 0.35 T_R already changed a heap and 0.50 T_R blew one
         apart, so 2 is the most this should be: a settling that blows up raises, one
         that does not reach the criterion is reported ``settled: false``; use 1 to
         settle at ``dt``.

@@ -11,8 +11,8 @@ import pytest
 pytestmark = pytest.mark.yade
 
 
-# The low end and the middle of Table 2's range for H.  At 0.19 the cap (mu_r R_arm = 0.15 mm since
-# issue 18's arm) can hold the grain on one member, so the rim pose of two contacts is not reached.
+# The low end and the middle of Table 2's range for H.  At 0.19 the cap (mu_r R_arm = 0.15 mm with the
+# grain's mean arm R_arm) can hold the grain on one member, so the rim pose of two contacts is not reached.
 @pytest.mark.parametrize("mu_r", [0.03, 0.11])
 def test_grain_on_its_rim_rolls_over_its_polygon_against_the_rolling_cap(bench, mu_r: float) -> None:
     res = bench("rolling", "--pair", "qp", "--repeats", "1", mu_r_qp=mu_r)

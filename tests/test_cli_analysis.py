@@ -219,7 +219,7 @@ def test_json_has_nulls_not_nan_when_lack_of_fit_is_skipped(tmp_path):
 
 
 # ---------------------------------------------------------------- tables that are not UTF-8
-# The probe of issue 19: bytes ff fe 00 (a UTF-16 byte-order mark, as Excel's "Unicode text"
+# A probe found it: bytes ff fe 00 (a UTF-16 byte-order mark, as Excel's "Unicode text"
 # writes) given as a table ended in a UnicodeDecodeError traceback, exit 1. Every command that
 # reads a table through analysis.tables.read_table must refuse it with the file named, exit 2.
 PROBE = b"\xff\xfe\x00"

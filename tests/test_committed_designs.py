@@ -117,7 +117,7 @@ def check_pb(t: pd.DataFrame) -> None:
     """A Plackett-Burman design by definition: 12 runs of ±1 in 11 columns (A-H, dummies J, K, L),
     each column balanced and every two orthogonal (X'X = 12 I), then one centre run; actual values
     Table 2's low at -1, high at +1, middle at 0. Which 12 rows (the paper's Table 3 ones or a
-    library's) is issue 18's decision and not checked here."""
+    library's) is the study's decision (docs/study.md) and not checked here."""
     cols = SYMBOLS + ["J", "K", "L"]
     x = t[cols].to_numpy()
     assert x.shape == (13, 11)

@@ -2,8 +2,8 @@
 
 A refactor must never make a finished run look like another one (it would be superseded
 and run again, for hours). The folders are copied from results/ as committed; a result
-that carries another commit in its ``provenance`` is still the same run.  Runs of the
-rolling model before issue 18 are another model: they must not pass for today's.
+that carries another commit in its ``provenance`` is still the same run.  Runs of
+older rolling models are another model: they must not pass for today's.
 """
 from __future__ import annotations
 
@@ -56,7 +56,7 @@ def run_committed(folder: Path, monkeypatch, as_made: bool = False) -> driver.De
 
 
 def test_the_driver_skips_a_committed_run_folder_as_complete(tmp_path: Path, monkeypatch) -> None:
-    # Runs of issue 18's rolling model (the fast-against-paper comparison), asked for with the
+    # Runs of the capped rolling spring (the fast-against-paper comparison), asked for with the
     # settings they were made with (0.20 T_R, rest at 1e-4: today's profile differs).
     src = RESULTS / "profile_check_old_model" / "profile" / "fast"
     folder = tmp_path / "fast"

@@ -164,7 +164,7 @@ def test_bad_design_requests_raise(factors, call, message):
         call(factors)
 
 
-# The commands that wrote the committed doe_tables/ (base seed 20240501); README shows them.
+# The commands that wrote the committed doe_tables/ (base seed 20240501).
 COMMITTED = {
     PB_CSV: ["pb"],
     STEEPEST_CSV: ["steepest", "--factors", "E,F,G", "--start", "0.2,0.31,0.04", "--step", "0.1,0.07,0.03",

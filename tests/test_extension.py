@@ -184,7 +184,7 @@ def test_bad_options_are_named_before_any_run(argv: list, fragment: str, tmp_pat
 
 
 def test_the_committed_bench_runs_of_the_old_rolling_model_are_not_reused(tmp_path: Path, monkeypatch) -> None:
-    # results/model_error/derive/n12/ as committed was made before issue 18 (its bench files echo
+    # results/model_error/derive/n12/ as committed was made on the old rolling spring (its bench files echo
     # the old rolling settings): through the one "same run?" check it is another model today, so
     # the extension runs its bench tests again instead of reusing them (stopped here at the first).
     src = RESULTS / "model_error" / "derive" / "n12"

@@ -1,7 +1,7 @@
 """The fidelity studies' paired comparison and sequential sampling (``analysis.study.fidelity``).
 
 Hand-computed intervals, a planted paired difference that must be found, and the
-sequential rule of issue 18 ("seed pairs added until each paired difference's 95 %
+sequential rule ("seed pairs added until each paired difference's 95 %
 interval has a half-width of at most 1 deg") run through the real driver with the
 test stand-in for the simulator (``tests/fake_repose.py``: its angle does not depend on
 the modulus, so `fast` and `paper` runs of one seed agree exactly).
@@ -245,7 +245,7 @@ def test_pass_share_is_the_pla_pass_cpu_over_the_run_cpu_per_group() -> None:
     """Hand-computed shares: 10/40, 30/100, 20/100 -> median 0.25; a run without the pass left out."""
     t = runs_table(np.zeros(4), np.full(4, 30.0))
     t["cpu_time_s"] = [40.0, 40.0, 100.0, 100.0, 100.0, 100.0, 50.0, 50.0]
-    t["rolling_fix_cpu_s"] = [10.0, 4.0, 30.0, 10.0, 20.0, 10.0, np.nan, np.nan]  # seed 4 ran before issue 18
+    t["rolling_fix_cpu_s"] = [10.0, 4.0, 30.0, 10.0, 20.0, 10.0, np.nan, np.nan]  # seed 4 ran before the pass was timed
     share = fidelity.pass_share(t, "profile").set_index("group")
     assert share.loc["paper", "n"] == 3 and share.loc["fast", "n"] == 3
     assert share.loc["paper", ["median", "min", "max"]].tolist() == pytest.approx([0.25, 0.20, 0.30])

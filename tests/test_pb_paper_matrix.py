@@ -1,4 +1,5 @@
-"""The default screening design is the paper's Table 3, row by row (issue 18).
+"""The default screening design is the paper's Table 3, row by row (a decision of the
+study: docs/study.md).
 
 Reference: ``tests/data/paper_table3_pb.csv``, Table 3 of the paper transcribed by hand
 (columns A-H, dummies J, K, L; run 5 the centre point), the same file that reproduces

@@ -138,7 +138,7 @@ def model_error_section(results: Path) -> list[str]:
     folder = results / "model_error"
     path = folder / "summary.json"
     lines: list[str] = []
-    # Runs from before issue 18 have no apex reading in their responses (angle_top5_deg is new).
+    # Runs made before the apex reading have no angle_top5_deg column in their responses.
     measured = folder / "measured" / "responses.csv"
     if measured.is_file() and "angle_top5_deg" not in measured.read_text(encoding="utf-8").splitlines()[0]:
         lines += ["**Old rolling model.** These runs were made before issue 18: rolling spring "

@@ -6,7 +6,7 @@ for ``rest_window_s``; after the funnel empties, the settling down to it takes a
 part of a run's wall time (the table says how much). Each ``trace.csv`` logs the three readings at every row once
 feeding has stopped, so the angle a run would have given had it stopped at the first
 row with the kinetic energy under a looser threshold can be read off, and set against
-its final angle and the wall time it would have saved. Issue 18: whether the angle still
+its final angle and the wall time it would have saved. Whether the angle still
 moves then decides whether a looser stop could save that time.
 """
 from __future__ import annotations

@@ -8,19 +8,19 @@ Each study changes one setting of the `fast` profile back towards the paper's an
 runs the same parameter points with the same seeds (paired: a difference between
 groups is not seed noise of one of them):
 
-* ``profile`` (issue 18, the rolling model of EDEM's standard rolling friction): the
+* ``profile``: the
   `fast` and `mid` profiles against the `paper` profile, paired by seed, at the design's low and
   high points on the reduced heap, up to 25 seeds (``--seeds`` to change), with
   ``--target-ci 1`` until each paired difference is known to +-1 deg (95 %): the
   comparison that sets ``params.DEFAULT_PROFILE``.  Written to its own folder
   (``--study profile --out results/profile_check --target-ci 1``): the other studies'
-  committed runs belong to the rolling model before issue 18.
-* ``fixed_model`` (issue 32): the fixed model (every contact's rolling cap in every step,
+  committed runs belong to older rolling models.
+* ``fixed_model``: the fixed model (every contact's rolling cap in every step,
   0.25 T_R, rest at 1e-3) against 0.20 T_R, EDEM's own-rotation rolling (``rolling_model``
   2), the per-contact arm (1) and the rolling pass every second step, paired by seed at the
   low and high points on the reduced heap, `fast` (``--study fixed_model --out
   results/fixed_model``).
-* ``edem_rolling`` (issue 32): the study's rolling (EDEM's torque) with its pass every second
+* ``edem_rolling``: the study's rolling (EDEM's torque) with its pass every second
   step against every step, and 0.20 against 0.25 T_R, paired at the low and high points on
   the reduced heap, `fast` (``--study edem_rolling --out results/edem_rolling``).
 * ``modulus``: Young's modulus 390 (the paper's) / 100 / 20 / 5 / 2 MPa for quinoa, PLA
@@ -31,10 +31,10 @@ groups is not seed noise of one of them):
   the fast modulus, reduced heap.
 * ``paper_point``: the `fast` profile at the paper's calibrated point, four seeds: the
   spread that the complete `paper`-profile run (``results/paper_full``) must fall within.
-* ``calibrated`` (issue 18): four seeds at full size at the paper's calibrated point
+* ``calibrated``: four seeds at full size at the paper's calibrated point
   under ``params.DEFAULT_PROFILE`` (``--study calibrated --out results/calibrated_point``):
   each run's three readings, wall and CPU time, steps and peak memory (:func:`run_rows`).
-  The issue asks for three; on two cores a third run would run alone, so a fourth costs
+  Three were planned; on two cores a third run would run alone, so a fourth costs
   no wall time and every run's wall time is measured two at a time.
 * ``full_heap``: feeding stopped when the heap is full against 6,000 grains fed, full size.
 * ``feed_rate``: 2,000 against 3,000 grains/s, full size.
@@ -74,7 +74,7 @@ PLA_PER_QUINOA = 2350.0 / 390.0  # Table 1
 SPRING = {"rolling_model": 0, "rolling_fix_period": 1}  # the relative-rotation spring of issue 32's fixed model
 MIN_SEEDS = 10  # seed pairs before a sequential study first looks at its intervals
 SEED_STEP = 2   # seed pairs added per look: 4 runs keep two workers busy
-TOLERANCE_DEG = 1.0  # issue 18: the default profile's mean paired difference to `paper`, at most
+TOLERANCE_DEG = 1.0  # the rule: the default profile's mean paired difference to `paper`, at most
 
 
 @dataclass(frozen=True)
@@ -176,7 +176,7 @@ def run_study(name: str, out: Path, workers: int | None, seeds: int | None = Non
     seeds
         Seeds per point (default the study's); with ``target_ci`` the most to run.
     target_ci
-        Sequential sampling, as issue 18 asks: run ``min_seeds`` seed pairs, then add
+        Sequential sampling: run ``min_seeds`` seed pairs, then add
         :data:`SEED_STEP` at a time until every paired difference's 95 % half width is at
         most ``target_ci`` [deg] (:func:`enough`), or ``seeds`` are run.  ``None``: run
         ``seeds`` at once.
@@ -232,7 +232,7 @@ def enough(table: pd.DataFrame, study: str, target_ci: float) -> bool:
 
 def choose_profile(table: pd.DataFrame, tolerance: float = TOLERANCE_DEG,
                    cap: int | None = None) -> dict[str, Any]:
-    """The study's default profile by issue 18's rule, from :func:`compare`'s table.
+    """The study's default profile by the rule below, from :func:`compare`'s table.
 
     Rule: of the ``profile`` study's groups (named after profiles), the cheapest (least
     median wall time summed over the points) whose mean paired difference to `paper` lies
@@ -420,7 +420,7 @@ def pass_share(runs: pd.DataFrame, study: str) -> pd.DataFrame:
     pandas.DataFrame
         Columns ``point``, ``group``, ``n`` (runs that logged the pass), ``median``, ``min``,
         ``max`` [1] of ``rolling_fix_cpu_s / cpu_time_s``; empty when no run logged it (runs
-        before issue 18).  A share s makes a run ``s / (1 - s)`` dearer than without the pass.
+        made before the pass was timed).  A share s makes a run ``s / (1 - s)`` dearer than without the pass.
     """
     cols = ["point", "group", "n", "median", "min", "max"]
     if not {"rolling_fix_cpu_s", "cpu_time_s"} <= set(runs.columns):
