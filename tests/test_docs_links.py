@@ -20,6 +20,7 @@ count: a clean clone lacks it.
 """
 from __future__ import annotations
 
+import json
 import re
 import shutil
 import subprocess
@@ -228,3 +229,18 @@ def test_paths_named_on_purpose_are_still_absent_and_named() -> None:
     for path, reason in NAMED_ON_PURPOSE.items():
         assert not path_exists(ROOT, path), f"{path} exists now ({reason}): drop it from NAMED_ON_PURPOSE"
         assert any(w == path or w.startswith(path + "/") for w in named), f"{path}: no page names it any more"
+
+
+@pytest.mark.parametrize("example", sorted((ROOT / "docs" / "examples").glob("*.json")), ids=lambda p: p.name)
+def test_example_parameter_files_are_valid(example: Path) -> None:
+    """The README's one-run example is a parameter file that yade_scripts/params.py accepts."""
+    from analysis.contract import params
+
+    resolved = params.resolve(params.read_file(example))
+    assert set(params.FACTORS) <= set(json.loads(example.read_text(encoding="utf-8")))
+    assert resolved["profile"] == "tiny"
+
+
+def test_the_readme_runs_the_example() -> None:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert "yade_scripts/repose.py docs/examples/params_tiny.json" in text
