@@ -244,3 +244,57 @@ def test_example_parameter_files_are_valid(example: Path) -> None:
 def test_the_readme_runs_the_example() -> None:
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     assert "yade_scripts/repose.py docs/examples/params_tiny.json" in text
+
+
+# ------------------------------------------------ code comments that point at a doc section
+# A comment or docstring such as  docs/model.md "Rolling"  or  README "Layout"  names a
+# heading of that page; the heading must exist.
+SECTION_POINTER = re.compile(r'\b(docs/[a-z_]+\.md|README(?:\.md)?)[,:]?\s*\(?\s*"([^"\n]+)"')
+CODE_FILES = sorted(p for d in ("yade_scripts", "analysis", "tests", "benchmarks", "tools")
+                    for p in (ROOT / d).rglob("*") if p.suffix in {".py", ".sh"})
+# Stale pointers in files that may not change now, each with the reason. quinoa.py, repose.py,
+# compact.py and heapmeasure.py are hashed into every run's physics fingerprint
+# (yade_scripts/runfiles.py PHYSICS_FILES): an edit, a comment included, stops runs in flight
+# from resuming. Fix these once the full-size study's last run has ended.
+FROZEN_STALE = {
+    ("yade_scripts/quinoa.py", "README.md", "Speed"): "docs/speed.md now; file in the physics fingerprint",
+}
+
+
+def section_pointers(text: str) -> list[tuple[str, str]]:
+    """(page, heading) for every ``page "Heading"`` pointer in a code file's text."""
+    out = []
+    for page, heading in SECTION_POINTER.findall(text):
+        out.append(("README.md" if page.startswith("README") else page, heading))
+    return out
+
+
+def stale_pointers(files: list[Path], root: Path = ROOT) -> list[tuple[str, str, str]]:
+    """(file, page, heading) of every pointer whose page or heading does not exist."""
+    stale = []
+    for f in files:
+        for page, heading in section_pointers(f.read_text(encoding="utf-8", errors="replace")):
+            target = root / page
+            if not target.is_file() or slug(heading) not in anchors(target.read_text(encoding="utf-8")):
+                stale.append((str(f.relative_to(root)), page, heading))
+    return stale
+
+
+def test_the_section_pointer_finder(tmp_path: Path) -> None:
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "docs" / "model.md").write_text("# Model\n## Rolling\n")
+    (tmp_path / "README.md").write_text("# Title\n## Layout\n")
+    code = tmp_path / "x.py"
+    code.write_text('# see docs/model.md "Rolling" and README "Layout"\n'
+                    '# gone: docs/model.md "Speed", README, "Geometry", docs/none.md "Rolling"\n')
+    assert stale_pointers([code], root=tmp_path) == [
+        ("x.py", "docs/model.md", "Speed"), ("x.py", "README.md", "Geometry"), ("x.py", "docs/none.md", "Rolling")]
+
+
+def test_code_comments_point_at_existing_doc_sections() -> None:
+    files = [f for f in CODE_FILES if f != Path(__file__).resolve()]
+    stale = set(stale_pointers(files))
+    new = sorted(stale - set(FROZEN_STALE))
+    assert not new, "comments naming a doc section that does not exist:\n  " + "\n  ".join(map(str, new))
+    fixed = sorted(set(FROZEN_STALE) - stale)
+    assert not fixed, f"no longer stale, drop from FROZEN_STALE: {fixed}"
