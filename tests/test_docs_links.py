@@ -52,7 +52,6 @@ BRACES = re.compile(r"\{([^{}]*)\}")
 # Paths a page names on purpose although a clean clone lacks them, each with the reason.
 # Keep this short: a path here is never checked.
 NAMED_ON_PURPOSE = {
-    "results/profile_check": "the profile comparison's output folder, written while it runs",
     "results/paper_full/run/checkpoint.yade.gz": "removed from the tree; the page says it stays in the history",
 }
 
