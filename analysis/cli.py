@@ -25,7 +25,7 @@ from analysis.fileio import atomic_write
 from analysis.measured import load_measured, lookup
 from analysis.paths import FACTORS_CSV, MEASURED_CSV, RESULTS
 from analysis.stats import designs, discrepancy, joining, rsm, screening, verification
-from analysis.study import calibrate, driver, extension, model_error, stages
+from analysis.study import calibrate, discrepancy_io, driver, extension, model_error, stages
 from analysis.study.stages import bbd, common, pb, steepest, verify
 from analysis.tables import (jsonable, numeric_column, parse_assignments, parse_floats, parse_list, print_json,
                              read_factors, read_table)
@@ -207,7 +207,7 @@ def _rsm(args: argparse.Namespace) -> int:
         raise InputError("--reference needs --target")
     result = rsm.analyse(
         read_table(args.table), args.response, parse_list(args.factors, "--factors"), args.alpha,
-        args.target, rsm.parse_reference(args.rule, args.reference), _factors_optional(args.factors_csv),
+        args.target, common.parse_reference(args.rule, args.reference), _factors_optional(args.factors_csv),
         not args.no_lack_of_fit, args.level,
     )
     if args.json:
@@ -346,7 +346,7 @@ def _figures(args: argparse.Namespace) -> int:
         written.append(figures.pred_vs_actual(reduced, args.response, out / "pred_vs_actual.png"))
         written.append(figures.residual_plots(reduced, out / "residuals.png"))
         if args.target is not None:
-            reference = rsm.parse_reference(args.rule, args.reference)
+            reference = common.parse_reference(args.rule, args.reference)
             ref = None if reference is None else full.coding.code(np.array([reference.get(s, np.nan)
                                                                              for s in symbols]))
             if ref is not None and not np.all(np.isfinite(ref)):
@@ -384,11 +384,11 @@ def _discrepancy_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _discrepancy(args: argparse.Namespace) -> int:
     """Run the study on two files and print the result."""
-    encodings = dict(joining.parse_encoding(spec) for spec in args.encode)
+    encodings = dict(discrepancy_io.parse_encoding(spec) for spec in args.encode)
     if args.pair is not None and args.quantity is None:
         raise InputError("--pair: only with --quantity (a measured-data file)")
-    measured, simulated, per_run = joining.read_pair(args.measured, args.simulated, tuple(args.ignore),
-                                                     args.quantity, args.pair)
+    measured, simulated, per_run = discrepancy_io.read_pair(args.measured, args.simulated, tuple(args.ignore),
+                                                            args.quantity, args.pair)
     table, conditions, sources, unmatched = joining.join_tables(measured, simulated, encodings)
     result = discrepancy.analyse(table, conditions, args.alpha, sources)
     result["unmatched"] = unmatched
@@ -396,7 +396,7 @@ def _discrepancy(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(jsonable(result), indent=2, allow_nan=False))
     else:
-        print(discrepancy.format_summary(result))
+        print(discrepancy_io.format_summary(result))
     return 0
 
 

@@ -39,9 +39,9 @@ from pathlib import Path
 import numpy as np
 
 from analysis.contract import params as P
+from analysis.layout import CHECKPOINT, PARAMS_JSON, RESULT_JSON
 from analysis.paths import FACTORS_CSV
 
-CHECKPOINT = "checkpoint.yade.gz"
 NOISE_SD = 0.2  # deg
 PLANTED = {"intercept": 30.0, "E": 5.0, "G": 4.0, "D": -2.5, "E:G": 1.0}
 
@@ -106,7 +106,7 @@ def main(argv: list[str]) -> int:
         print(f"error: {src}: {exc}", file=sys.stderr)
         return 2
     outdir.mkdir(parents=True, exist_ok=True)
-    result_path, ckpt, echo = outdir / "result.json", outdir / CHECKPOINT, outdir / "params.json"
+    result_path, ckpt, echo = outdir / RESULT_JSON, outdir / CHECKPOINT, outdir / PARAMS_JSON
     if result_path.exists():
         old = json.loads(result_path.read_text())
         if old.get("params") == p and old.get("status") == "ok":

@@ -291,7 +291,7 @@ def test_every_command_refuses_a_table_that_is_not_utf8(tmp_path, capsys, words)
     assert not out.exists() or not any(p.is_file() for p in out.rglob("*"))  # nothing written
 
 
-# These two read their CSVs with their own readers (stats/joining.py `_read_raw`, measured.py
+# These two read their CSVs with their own readers (study/discrepancy_io.py `read_cells`, measured.py
 # `load_measured`), which decode through analysis.tables.read_utf8 like read_table.
 @pytest.mark.parametrize("words", [
     ["discrepancy", "--measured", "@", "--simulated", "@"],

@@ -17,7 +17,7 @@ import pandas as pd
 import pytest
 
 from analysis.stats.discrepancy import ID, analyse, find_causes
-from analysis.stats.joining import read_table
+from analysis.study.discrepancy_io import read_table
 from analysis.errors import InputError
 from analysis.measured import condition_table, load_measured, lookup
 from analysis.paths import MEASURED_CSV, ROOT

@@ -4,7 +4,7 @@ in-flight run's compact state.
     .venv/bin/python tools/add_finished_runs.py results/calibrated_point [--dry-run]
 
 A run is finished when its folder holds ``result.json`` with status ``ok``. Of such a
-folder it stages the files a finished run commits (:data:`RUN_FILES`), never a checkpoint
+folder it stages the files a finished run commits (:data:`analysis.layout.RUN_FILES`), never a checkpoint
 and never a file over :data:`MAX_BYTES` (the project's results rules: docs/development.md,
 "Results hygiene"). Any other file in a finished folder is named and left unstaged.
 
@@ -27,12 +27,11 @@ import subprocess
 import sys
 from pathlib import Path
 
-from analysis.study.driver import SUPERSEDED
+from analysis.layout import (COMPACT_STATE, DRIVER_LOG, INPUT_JSON, PARAMS_JSON, RESULT_JSON, RUN_FILES, SUPERSEDED,
+                             TRACE_CSV, YADE_LOG)
 
-RUN_FILES = ("result.json", "heap.csv", "trace.csv", "yade.log", "driver.log", "input.json", "params.json")
-COMPACT_STATE = "state.npz"  # yade_scripts/repose.py STATE
 # Of an in-flight run: its compact state and the small files beside it (logs, echoes).
-IN_FLIGHT_FILES = (COMPACT_STATE, "trace.csv", "yade.log", "driver.log", "input.json", "params.json")
+IN_FLIGHT_FILES = (COMPACT_STATE, TRACE_CSV, YADE_LOG, DRIVER_LOG, INPUT_JSON, PARAMS_JSON)
 MAX_BYTES = 5 * 1024 * 1024
 
 
@@ -45,14 +44,14 @@ def _ok(result: Path) -> bool:
 
 def finished_runs(results: Path) -> list[Path]:
     """Run folders under ``results`` whose ``result.json`` says status ok, sorted; superseded ones left out."""
-    return [path.parent for path in sorted(results.rglob("result.json"))
+    return [path.parent for path in sorted(results.rglob(RESULT_JSON))
             if SUPERSEDED not in path.relative_to(results).parts and _ok(path)]
 
 
 def in_flight_runs(results: Path) -> list[Path]:
     """Run folders under ``results`` with a compact state and no ok ``result.json``, sorted; superseded left out."""
     return [path.parent for path in sorted(results.rglob(COMPACT_STATE))
-            if SUPERSEDED not in path.relative_to(results).parts and not _ok(path.parent / "result.json")]
+            if SUPERSEDED not in path.relative_to(results).parts and not _ok(path.parent / RESULT_JSON)]
 
 
 def in_flight_plan(runs: list[Path]) -> tuple[list[Path], list[Path]]:

@@ -32,7 +32,8 @@ Modules: ``markdown`` (the toolkit), ``files`` (the study's files), and one per
 section: ``differences``, ``decisions``, ``screening``, ``steepest``, ``bbd``, ``verify``,
 ``costs``, ``speed`` (with ``settling``), ``calibration``, ``model_error``, ``provenance``. The paper's
 reference values are :data:`analysis.contract.PAPER`. The report imports no benchmark:
-what it needs of one lives in the package (e.g. :mod:`analysis.study.fidelity`).
+what it needs of one lives in the package (e.g. :mod:`analysis.fidelity_studies`). It reads the
+study's files, named by :mod:`analysis.layout`, and imports nothing of :mod:`analysis.study`.
 """
 from __future__ import annotations
 
@@ -40,6 +41,8 @@ import time
 from pathlib import Path
 
 from analysis import contract
+from analysis.fileio import write_if_changed
+from analysis.layout import REPORT_MD
 from analysis.report.bbd import bbd_section
 from analysis.report.calibration import calibration_section
 from analysis.report.costs import costs_section
@@ -52,7 +55,6 @@ from analysis.report.screening import pb_section
 from analysis.report.speed import fidelity_section, profiles_section, speed_section
 from analysis.report.steepest import steepest_section
 from analysis.report.verify import verify_section
-from analysis.study.stages.common import write_text
 
 __all__ = ["build_report", "write_report", "load_study", "differences", "decisions_section", "pb_section",
            "steepest_section", "bbd_section", "verify_section", "costs_section", "speed_section",
@@ -97,6 +99,6 @@ def build_report(results: Path) -> str:
 
 def write_report(results: Path) -> Path:
     """Write ``<results>/report.md`` (only if its text changes); its path."""
-    path = Path(results) / "report.md"
-    write_text(path, build_report(Path(results)))
+    path = Path(results) / REPORT_MD
+    write_if_changed(path, build_report(Path(results)))
     return path

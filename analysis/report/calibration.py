@@ -7,8 +7,9 @@ from typing import Any, Sequence
 
 import pandas as pd
 
+from analysis.contract import measured_angle
 from analysis.report.markdown import fmt, include_markdown, interval, md_table, not_run, num, shown_path
-from analysis.study.stages.common import STAGES, measured_angle
+from analysis.layout import STAGES
 
 __all__ = ["chain_runs", "point_text", "calibration_section"]
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import pandas as pd
 
 from analysis.report.markdown import md_table
-from analysis.study.stages.common import STAGES
+from analysis.layout import STAGES
 
 __all__ = ["costs_section"]
 

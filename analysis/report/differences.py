@@ -9,8 +9,9 @@ import pandas as pd
 
 from analysis import contract
 from analysis.contract import PAPER
+from analysis.fidelity_studies import TOLERANCE_DEG, choose_profile, paired_text, run_rows
+from analysis.layout import CALIBRATED_POINT, FIDELITY_CSV, FIDELITY_RUNS_CSV, PROFILE_CHECK, RESULT_JSON
 from analysis.report.verify import calibrated_table
-from analysis.study import fidelity
 
 __all__ = ["run_params", "eff_symbols", "profile_bias", "calibrated_point_angle", "differences"]
 
@@ -21,7 +22,7 @@ def run_params(study: dict) -> dict | None:
     if resp is None:
         return None
     for _, row in resp.iterrows():
-        path = study["pb"]["dir"] / str(row["run_id"]) / "result.json"
+        path = study["pb"]["dir"] / str(row["run_id"]) / RESULT_JSON
         if path.is_file():
             return json.loads(path.read_text(encoding="utf-8"))
     return None
@@ -37,15 +38,15 @@ def profile_bias(results: Path, profile: str) -> str | None:
 
     ``None`` when ``profile`` is `paper` or the comparison has no pair for it.
     """
-    path = results / "profile_check" / "fidelity.csv"
+    path = results / PROFILE_CHECK / FIDELITY_CSV
     if profile == "paper" or not path.is_file():
         return None
-    choice = fidelity.choose_profile(pd.read_csv(path))
+    choice = choose_profile(pd.read_csv(path))
     diffs = choice["differences"].get(profile)
     if not diffs:
         return None
-    parts = [f"{fidelity.paired_text(d, ci)} at the design's {p} point" for p, (d, ci) in diffs.items()]
-    within = all(abs(d) <= fidelity.TOLERANCE_DEG for d, _ in diffs.values())
+    parts = [f"{paired_text(d, ci)} at the design's {p} point" for p, (d, ci) in diffs.items()]
+    within = all(abs(d) <= TOLERANCE_DEG for d, _ in diffs.values())
     return (f"**Profile bias**: the `{profile}` profile's apex angle differs from the paper's moduli by "
             + "; ".join(parts) + " (paired seeds, reduced heap, 95 % intervals, `profile_check/fidelity.md`"
             + ("" if choice["complete"] else "; not decisive yet") + "). "
@@ -55,10 +56,10 @@ def profile_bias(results: Path, profile: str) -> str | None:
 
 def calibrated_point_angle(results: Path) -> str | None:
     """Mean apex angle of the committed full-size runs at the paper's calibrated point, as a phrase."""
-    path = results / "calibrated_point" / "fidelity_runs.csv"
+    path = results / CALIBRATED_POINT / FIDELITY_RUNS_CSV
     if not path.is_file():
         return None
-    runs = fidelity.run_rows(pd.read_csv(path), "calibrated")
+    runs = run_rows(pd.read_csv(path), "calibrated")
     if runs.empty:
         return None
     profiles = ", ".join(f"`{p}`" for p in sorted(set(runs["profile"])))

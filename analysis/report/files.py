@@ -7,7 +7,8 @@ from typing import Any, Sequence
 
 import pandas as pd
 
-from analysis.study.stages.common import RESPONSE, STAGES, stage_dir
+from analysis.contract import RESPONSE
+from analysis.layout import DECISIONS_JSON, FIGURES, RESPONSES, STAGE_ANALYSIS, STAGE_JSON, STAGES, stage_dir
 
 __all__ = ["load_file", "load_study", "run_table", "figures_md"]
 
@@ -21,13 +22,12 @@ def load_file(path: Path) -> Any:
 
 def load_study(results: Path) -> dict[str, dict[str, Any]]:
     """Every stage's files: responses, stage.json, decisions and its analysis JSON."""
-    analysis_file = {"pb": "screening.json", "steepest": "steepest.json", "bbd": "rsm.json", "verify": "verify.json"}
     out = {}
     for st in STAGES:
         d = stage_dir(results, st)
-        out[st] = {"dir": d, "responses": load_file(d / "responses.csv"), "stage": load_file(d / "stage.json"),
-                   "decisions": load_file(d / "decisions.json") or {}, "analysis": load_file(d / analysis_file[st]),
-                   "figures": sorted((d / "figures").glob("*.png"))}
+        out[st] = {"dir": d, "responses": load_file(d / RESPONSES), "stage": load_file(d / STAGE_JSON),
+                   "decisions": load_file(d / DECISIONS_JSON) or {}, "analysis": load_file(d / STAGE_ANALYSIS[st]),
+                   "figures": sorted((d / FIGURES).glob("*.png"))}
     return out
 
 

@@ -1,32 +1,17 @@
-"""The report's Markdown toolkit: tables, number formats, "not run yet" lines, included files."""
+"""The report's Markdown toolkit: tables, number formats, "not run yet" lines, included files.
+
+:func:`md_table`, :func:`num` and :func:`fmt` are :mod:`analysis.mdtable`'s (the study writes tables with them too).
+"""
 from __future__ import annotations
 
-import math
 import re
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-import pandas as pd
-
+from analysis.mdtable import fmt, md_table, num
 from analysis.paths import ROOT
 
 __all__ = ["md_table", "fmt_value", "num", "fmt", "sig", "interval", "shown_path", "not_run", "stage_not_run", "include_markdown"]
-
-
-def md_table(df: pd.DataFrame, digits: int = 4) -> str:
-    """A GitHub markdown table; numbers to ``digits`` significant digits, missing values as –."""
-    def cell(v: Any) -> str:
-        if v is None or (isinstance(v, float) and math.isnan(v)):
-            return "–"
-        if isinstance(v, (float, np.floating)):
-            return f"{v:.{digits}g}"
-        return str(v).replace("|", "\\|")
-
-    head = "| " + " | ".join(map(str, df.columns)) + " |"
-    rule = "|" + "|".join("---" for _ in df.columns) + "|"
-    body = ["| " + " | ".join(cell(v) for v in row) + " |" for row in df.itertuples(index=False)]
-    return "\n".join([head, rule, *body])
 
 
 def fmt_value(v: Any) -> str:
@@ -35,23 +20,6 @@ def fmt_value(v: Any) -> str:
     if isinstance(v, list):
         return ", ".join(map(str, v))
     return str(v)
-
-
-def num(v: Any) -> float | None:
-    """``v`` as a finite float, ``None`` if it is missing, NaN or not a number."""
-    if isinstance(v, bool) or v is None:
-        return None
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        return None
-    return x if math.isfinite(x) else None
-
-
-def fmt(v: Any, spec: str) -> str | None:
-    """``v`` formatted with ``spec`` (e.g. ``".2f"``), ``None`` (shown as –) if it is not a finite number."""
-    x = num(v)
-    return None if x is None else format(x, spec)
 
 
 def sig(v: Any) -> str | None:

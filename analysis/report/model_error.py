@@ -7,6 +7,7 @@ from typing import Any
 
 import pandas as pd
 
+from analysis.layout import RESPONSES
 from analysis.report.markdown import fmt, include_markdown, interval, md_table, not_run, num, shown_path
 
 __all__ = ["GRAIN_ROWS", "model_error_section"]
@@ -139,7 +140,7 @@ def model_error_section(results: Path) -> list[str]:
     path = folder / "summary.json"
     lines: list[str] = []
     # Runs from before issue 18 have no apex reading in their responses (angle_top5_deg is new).
-    measured = folder / "measured" / "responses.csv"
+    measured = folder / "measured" / RESPONSES
     if measured.is_file() and "angle_top5_deg" not in measured.read_text(encoding="utf-8").splitlines()[0]:
         lines += ["**Old rolling model.** These runs were made before issue 18: rolling spring "
                   "k_r = 2.25 k_n (μ_r R*)², cap arm the member radius, Eq. (1) at the median of the five "

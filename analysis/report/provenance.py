@@ -12,9 +12,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from analysis.layout import RESULT_JSON, STAGES, SUPERSEDED
 from analysis.report.markdown import md_table, shown_path
-from analysis.study.driver import SUPERSEDED
-from analysis.study.stages.common import STAGES
 
 __all__ = ["NOT_RECORDED", "REPORTED_FOLDERS", "run_commits", "provenance_section"]
 
@@ -47,7 +46,7 @@ def run_commits(results: Path) -> pd.DataFrame:
         :data:`REPORTED_FOLDERS`, superseded runs left out.
     """
     counts: Counter[tuple[str, str]] = Counter()
-    for path in sorted(Path(results).rglob("result.json")):
+    for path in sorted(Path(results).rglob(RESULT_JSON)):
         rel = path.relative_to(results)
         if rel.parts[0] not in REPORTED_FOLDERS or SUPERSEDED in rel.parts:
             continue

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from analysis.layout import RESULT_JSON, TRACE_CSV
 from analysis.report.files import load_file
 from analysis.report.markdown import md_table
 
@@ -29,7 +30,7 @@ STOPS: tuple[float, ...] = (1e-2, 3e-3, 1e-3, 3e-4)  # looser stops tried [kinet
 
 def _run(folder: Path) -> tuple[pd.DataFrame, dict] | None:
     """The trace and result of a finished run that stopped at rest, ``None`` otherwise."""
-    r, t = load_file(folder / "result.json"), load_file(folder / "trace.csv")
+    r, t = load_file(folder / RESULT_JSON), load_file(folder / TRACE_CSV)
     if r is None or t is None or "angle_height_deg" not in t:
         return None
     if r.get("status") != "ok" or r.get("stop_reason") != "rest" or r.get("angle_height_deg") is None:

@@ -7,11 +7,12 @@ from pathlib import Path
 import pandas as pd
 
 from analysis import contract
+from analysis.fidelity_studies import choose_profile, comparison_lines, decision_text
+from analysis.layout import FIDELITY, FIDELITY_CSV, PROFILE_CHECK
 from analysis.report.markdown import fmt, interval, md_table, not_run, num, shown_path, sig
 from analysis.report.settling import settling_section
-from analysis.study import fidelity
 
-__all__ = ["PROFILE_FIGURES", "PROFILE_RATIOS", "fidelity_studies", "fidelity_section", "profiles_section",
+__all__ = ["PROFILE_FIGURES", "PROFILE_RATIOS", "fidelity_section", "profiles_section",
            "study_profile_section", "speed_section"]
 
 
@@ -27,38 +28,6 @@ PROFILE_FIGURES: dict[str, str] = {
 PROFILE_RATIOS: dict[str, str] = {"wall_time": "wall_time_s", "steps_per_s": "steps_per_s"}
 
 
-def fidelity_studies() -> dict[str, tuple[str, str]]:
-    """Each fidelity study's title and reference group, from :data:`analysis.study.fidelity.STUDIES`.
-
-    Returns
-    -------
-    dict
-        ``{study: (doc, reference group)}``.
-    """
-    return {name: (st.doc, st.reference) for name, st in fidelity.STUDIES.items()}
-
-
-def _largest_difference(sub: pd.DataFrame, reference: str | None) -> str:
-    """The sentence on a fidelity study's largest |difference| to its reference group."""
-    ref = f"`{reference}`" if reference else "the reference group"
-    others = sub if reference is None else sub[sub["group"] != reference]
-    others = others[pd.to_numeric(others["diff_deg"], errors="coerce").notna()]
-    if reference is None:
-        others = others[others["diff_deg"].astype(float) != 0]
-    if others.empty:
-        return (f"No paired difference yet: {ref} has no finished runs at the same points and seeds as the "
-                "other groups.")
-    r = others.loc[others["diff_deg"].astype(float).abs().idxmax()]
-    d, half = float(r["diff_deg"]), num(r["diff_ci95_deg"])
-    txt = f"Largest |difference| to {ref}: {d:+.2f}° (`{r['group']}` at the {r['point']} point)"
-    if half is None:
-        return txt + "; no 95 % interval (fewer than two seed pairs)."
-    contains = abs(d) <= half
-    return (txt + f", 95 % CI {d - half:+.2f} to {d + half:+.2f}°: the interval "
-            + ("contains 0 (not distinguishable from seed noise with these seeds)." if contains else
-               "does not contain 0 (a real difference)."))
-
-
 def fidelity_section(results: Path) -> list[str]:
     """Tables of ``<results>/fidelity/fidelity.csv``: per study, point and group, and its largest difference.
 
@@ -72,35 +41,19 @@ def fidelity_section(results: Path) -> list[str]:
     list of str
         Markdown lines; a "not run yet" line when the file is missing.
     """
-    path = results / "fidelity" / "fidelity.csv"
+    path = results / FIDELITY / FIDELITY_CSV
     if not path.is_file():
         return [not_run(f".venv/bin/python benchmarks/fidelity.py --out {shown_path(results / 'fidelity')}",
                         "Fidelity of the `fast` profile: ")]
     table = pd.read_csv(path)
     if table.empty:
         return ["Fidelity of the `fast` profile: `fidelity/fidelity.csv` holds no finished run."]
-    studies = fidelity_studies()
     lines = ["Fidelity of the `fast` profile (`fidelity/fidelity.csv`, `benchmarks/fidelity.py`): each study sets "
              "one saving of the `fast` profile back towards the paper's setting and runs the same points with the "
              "same seeds. Angle: Eq. (1) [°], mean and sd over the seeds; difference: the group minus the study's "
              "reference group, paired by seed, with the half width of its 95 % confidence interval.", ""]
     for study, sub in table.groupby("study", sort=False):
-        doc, reference = studies.get(str(study), (None, None))
-        tab = pd.DataFrame({
-            "point": sub["point"], "group": sub["group"],
-            "reference": ["yes" if g == reference else "" for g in sub["group"]],
-            "runs": sub["n"].astype(int),
-            "angle mean [°]": [fmt(v, ".2f") for v in sub["angle_mean_deg"]],
-            "sd [°]": [fmt(v, ".2f") for v in sub["angle_sd_deg"]],
-            "profile angle [°]": [fmt(v, ".2f") for v in sub["profile_mean_deg"]],
-            "difference [°]": [fmt(v, "+.2f") for v in sub["diff_deg"]],
-            "95 % CI ± [°]": [fmt(v, ".2f") for v in sub["diff_ci95_deg"]],
-            "wall median [s]": [fmt(v, ".0f") for v in sub["wall_median_s"]],
-        })
-        if reference is None:
-            tab = tab.drop(columns="reference")
-        title = f"`{study}`: {doc}" if doc else f"`{study}`"
-        lines += [f"### {title}", "", md_table(tab), "", _largest_difference(sub, reference), ""]
+        lines += [*comparison_lines(str(study), sub, "###"), ""]
     return lines[:-1]
 
 
@@ -116,10 +69,10 @@ def study_profile_section(results: Path) -> list[str]:
     -------
     list of str
         Markdown lines: the paired differences to `paper` per profile and point, the verdict
-        of :func:`analysis.study.fidelity.choose_profile`, and ``DEFAULT_PROFILE`` beside it;
+        of :func:`analysis.fidelity_studies.choose_profile`, and ``DEFAULT_PROFILE`` beside it;
         a "not run yet" line when the file is missing.
     """
-    path = results / "profile_check" / "fidelity.csv"
+    path = results / PROFILE_CHECK / FIDELITY_CSV
     command = (".venv/bin/python benchmarks/fidelity.py --study profile --out "
                f"{shown_path(results / 'profile_check')} --workers 2 --target-ci 1")
     if not path.is_file():
@@ -139,7 +92,7 @@ def study_profile_section(results: Path) -> list[str]:
             rows[f"{label} difference [°]"] = [
                 "–" if num(d) is None else f"{d:+.2f}" + ("" if num(h) is None else f" ± {h:.2f}")
                 for d, h in zip(table[f"{key}_deg"], table[f"{key}_ci95_deg"])]
-    choice = fidelity.choose_profile(table)
+    choice = choose_profile(table)
     default = contract.DEFAULT_PROFILE
     if choice["complete"]:
         agree = (f"`DEFAULT_PROFILE` is `{default}`" + (", as the rule says." if default == choice["profile"]
@@ -149,7 +102,7 @@ def study_profile_section(results: Path) -> list[str]:
     return [f"Study profile (`profile_check/fidelity.csv`, `{command}`): the same seeds in every profile at the "
             "design's low and high points, reduced heap; apex angle (Eq. 1), and the paired differences "
             "of the other two readings with their 95 % half widths.", "", md_table(rows), "",
-            fidelity.decision_text(table) + " " + agree]
+            decision_text(table) + " " + agree]
 
 
 def profiles_section(results: Path) -> list[str]:

@@ -110,7 +110,7 @@ from analysis.errors import InputError
 
 __all__ = ["ID", "VALUE", "ONEHOT", "RESERVED", "Term", "TermTest", "Selection", "candidate_terms",
            "select_causes", "Extension", "extension_terms", "fit_extension", "loo_predictions", "Finding",
-           "find_causes", "analyse", "format_summary"]
+           "find_causes", "analyse"]
 
 ID = "condition_id"
 VALUE = "value"
@@ -657,53 +657,3 @@ def analyse(
         "constant_conditions": constant,
         "per_condition": per_condition.to_dict(orient="records"),
     }
-
-
-# ----------------------------------------------------------------------------- text
-
-
-def format_summary(result: dict) -> str:
-    """Readable text of an :func:`analyse` result."""
-    g = result["gain"]
-    lines = [
-        f"conditions: {result['n']}   ({result['sign_convention']})",
-        f"bias  {result['bias']:+.4g} (se {result['bias_se']:.3g}, p {result['bias_p_value']:.3g})   "
-        f"rmse {result['rmse']:.4g}",
-        f"structure beyond a constant bias: Simes p = {result['structure_p_value']:.3g} "
-        f"(BH at alpha {result['alpha']})",
-    ]
-    if result["causes"]:
-        lines.append("causes (most important first):")
-        for c in result["causes"]:
-            lines.append(
-                f"  {c['variable']:<28} {c['form']:<11} p {c['p_value']:.3g}  q {c['q_value']:.3g}  "
-                f"effect {c['effect']:+.4g}  per sd {c['effect_standardized']:+.4g}"
-            )
-    else:
-        lines.append("causes: none found")
-    terms = " ".join(
-        f"{'-' if v < 0 else '+'} {abs(v):.4g}" + ("" if k == "const" else f"*[{k}]")
-        for k, v in result["extended"].items()
-    )
-    centers = ", ".join(f"{k} = {v:.4g}" for k, v in result["centers"].items())
-    lines.append(f"extension: measured ~ simulated {terms}" + (f"   (centred at {centers})" if centers else ""))
-    lines.append(
-        f"gain: rmse {g['rmse_before']:.4g} -> {g['rmse_after']:.4g} in-sample "
-        f"(bias only {g['rmse_bias_only']:.4g}); leave-one-out {g['cv_rmse_before']:.4g} -> "
-        f"{g['cv_rmse_after']:.4g} (bias only {g['cv_rmse_bias_only']:.4g})"
-    )
-    if result["rejected_by_cv"]:
-        lines.append("significant but not confirmed by cross-validation: " + ", ".join(result["rejected_by_cv"]))
-    if result["untestable"]:
-        lines.append("untestable (aliased or too few conditions): " + ", ".join(result["untestable"]))
-    if result["constant_conditions"]:
-        lines.append("conditions that do not vary (not tested): " + ", ".join(result["constant_conditions"]))
-    for role, cols in (result.get("per_run_columns") or {}).items():
-        if cols:
-            lines.append(f"not conditions (they differ between the replicate rows of a condition, {role} file only; "
-                         f"dropped): {', '.join(cols)}")
-    unmatched = result.get("unmatched", {})
-    for key, ids in unmatched.items():
-        if ids:
-            lines.append(f"{key.replace('_', ' ')}: {', '.join(map(str, ids))}")
-    return "\n".join(lines)

@@ -1,98 +1,55 @@
-"""Reading and joining the two tables of the model-error study (``analysis.stats.discrepancy``).
+"""Checking and joining the two tables of the model-error study (``analysis.stats.discrepancy``).
 
-Two CSV files, one row per condition (``condition_id``, ``value``, condition columns;
-the format is described in :mod:`analysis.stats.discrepancy`), or a measured file in the
-measured-data format of ``doe_tables/measured.csv``, become one table of conditions
-with ``measured`` and ``simulated`` columns: replicates averaged, columns that describe a
-run rather than a condition dropped and named, text conditions encoded. Reads files,
-writes none.
+Two tables of text cells, one row per condition (``condition_id``, ``value``, condition
+columns; the format is described in :mod:`analysis.stats.discrepancy`), become one table
+of conditions with ``measured`` and ``simulated`` columns: replicates averaged, columns
+that describe a run rather than a condition dropped and named, text conditions encoded.
+The files are read by :mod:`analysis.study.discrepancy_io`; this module reads none.
 """
 from __future__ import annotations
-
-import io
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from analysis.errors import InputError
-from analysis.measured import condition_table, load_measured
-from analysis.tables import read_utf8
 from analysis.stats.discrepancy import ID, ONEHOT, RESERVED, VALUE
 
-__all__ = ["parse_encoding", "read_table", "read_pair", "join_tables"]
+__all__ = ["check_cells", "collapse", "collapse_pair", "join_tables"]
 
 
-def parse_encoding(spec: str) -> tuple[str, str | dict[str, float]]:
-    """Parse ``COL=onehot`` or ``COL=a:0,b:1``.
+def check_cells(raw: pd.DataFrame, role: str, source: str, ignore: tuple[str, ...] = ()) -> pd.DataFrame:
+    """One input table as checked text cells (``value`` as float), every row kept.
 
     Parameters
     ----------
-    spec
-        One ``--encode`` argument.
+    raw
+        The table as text cells (every column ``str``), as read from its file.
+    role
+        ``"measured"`` or ``"simulated"`` (for messages).
+    source
+        Where the table came from (its file, for messages).
+    ignore
+        Columns to drop.
 
     Returns
     -------
-    tuple
-        Column name and either ``"onehot"`` or a level -> number mapping.
+    pandas.DataFrame
+        ``condition_id`` and the condition columns as stripped text, ``value`` as float.
     """
-    column, sep, rule = spec.partition("=")
-    column, rule = column.strip(), rule.strip()
-    if not sep or not column or not rule:
-        raise InputError(f"--encode {spec!r}: expected COL=onehot or COL=level:number,...")
-    if rule == ONEHOT:
-        return column, ONEHOT
-    mapping: dict[str, float] = {}
-    for item in rule.split(","):
-        level, colon, number = item.rpartition(":")
-        try:
-            mapping[level.strip()] = float(number)
-        except ValueError:
-            colon = ""
-        if not colon or not level.strip():
-            raise InputError(f"--encode {spec!r}: {item!r} is not level:number")
-    return column, mapping
-
-
-def _read_raw(
-    path: Path | str, role: str, ignore: tuple[str, ...] = (), quantity: str | None = None, pair: str | None = None
-) -> pd.DataFrame:
-    """One input file as checked text cells (``value`` as float), every row kept.
-
-    With ``quantity`` the file is in the measured-data format (``analysis/measured.py``)
-    and its rows of that quantity (and ``pair``, if given) are taken, ``measurement_id``
-    as ``condition_id``.
-    """
-    path = Path(path)
-    if quantity is not None:
-        series = condition_table(load_measured(path), quantity, pair)
-        raw = series.astype(object).where(series.notna(), "").astype(str)
-    else:
-        if not path.is_file():
-            raise InputError(f"--{role} {path}: no such file")
-        try:
-            raw = pd.read_csv(io.StringIO(read_utf8(path)), dtype=str, keep_default_na=False)
-        except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-            raise InputError(f"--{role} {path}: cannot read as CSV ({exc})") from exc
-        raw.columns = [c.strip() for c in raw.columns]
-        if ID not in raw.columns and {"measurement_id", "quantity"} <= set(raw.columns):
-            quantities = ", ".join(dict.fromkeys(raw["quantity"].str.strip()))
-            raise InputError(f"--{role} {path}: a measured-data file (measurement_id, quantity, ...); pass "
-                             f"--quantity Q [--pair P] to take one series of it (quantities: {quantities})")
     raw = raw.drop(columns=[c for c in ignore if c in raw.columns])
     for col in (ID, VALUE):
         if col not in raw.columns:
-            raise InputError(f"--{role} {path}: no '{col}' column (columns: {', '.join(raw.columns)})")
+            raise InputError(f"--{role} {source}: no '{col}' column (columns: {', '.join(raw.columns)})")
     raw = raw.apply(lambda s: s.str.strip())
     empty_id = raw[ID] == ""
     if empty_id.any():
-        raise InputError(f"--{role} {path}: column '{ID}', line {int(np.flatnonzero(empty_id.to_numpy())[0]) + 2}: empty")
+        raise InputError(f"--{role} {source}: column '{ID}', line {int(np.flatnonzero(empty_id.to_numpy())[0]) + 2}: empty")
     values = pd.to_numeric(raw[VALUE], errors="coerce")
     bad = values.isna() | ~np.isfinite(values)
     if bad.any():
         row = int(np.flatnonzero(bad.to_numpy())[0])
         raise InputError(
-            f"--{role} {path}: column '{VALUE}', line {row + 2} ({ID} {raw[ID].iloc[row]}): "
+            f"--{role} {source}: column '{VALUE}', line {row + 2} ({ID} {raw[ID].iloc[row]}): "
             f"{raw[VALUE].iloc[row]!r} is not a number"
         )
     for col in (c for c in raw.columns if c not in (ID, VALUE)):
@@ -100,19 +57,28 @@ def _read_raw(
         if empty.any():
             row = int(np.flatnonzero(empty.to_numpy())[0])
             raise InputError(
-                f"--{role} {path}: column '{col}', line {row + 2} ({ID} {raw[ID].iloc[row]}): "
+                f"--{role} {source}: column '{col}', line {row + 2} ({ID} {raw[ID].iloc[row]}): "
                 "empty condition; fill it in or pass --ignore " + col
             )
     raw[VALUE] = values.astype(float)
     return raw
 
 
-def _collapse(raw: pd.DataFrame, role: str, path: Path | str, per_run: frozenset[str]) -> tuple[pd.DataFrame, list[str]]:
-    """Average the replicate rows of each condition; (table, the ``per_run`` columns dropped).
+def collapse(raw: pd.DataFrame, role: str, source: str,
+             per_run: frozenset[str] = frozenset()) -> tuple[pd.DataFrame, list[str]]:
+    """Average the replicate rows of each condition of a checked table (:func:`check_cells`).
 
     A column whose value differs between the replicate rows of one condition is not a
     condition of it. If it is in ``per_run`` (a column the other file lacks, such as the
-    seed of each simulation) it is dropped; otherwise the file is refused.
+    seed of each simulation) it is dropped; otherwise the table is refused.
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        One row per ``condition_id``: the conditions as text, ``value`` (the mean of its
+        rows) as float, ``n_rows`` the number of rows averaged.
+    dropped : list of str
+        The ``per_run`` columns dropped.
     """
     columns = [c for c in raw.columns if c not in (ID, VALUE)]
     groups = list(raw.groupby(ID, sort=False))
@@ -126,7 +92,7 @@ def _collapse(raw: pd.DataFrame, role: str, path: Path | str, per_run: frozenset
             continue
         cells = raw.loc[raw[ID] == differs, col]
         raise InputError(
-            f"--{role} {path}: {ID} {differs}: replicate rows disagree in column '{col}' "
+            f"--{role} {source}: {ID} {differs}: replicate rows disagree in column '{col}' "
             f"({', '.join(sorted(set(cells)))}); if it is not a condition, pass --ignore {col}"
         )
     conditions = [c for c in columns if c not in dropped]
@@ -135,43 +101,23 @@ def _collapse(raw: pd.DataFrame, role: str, path: Path | str, per_run: frozenset
     return pd.DataFrame(rows, columns=[ID, *conditions, VALUE, "n_rows"]), dropped
 
 
-def read_table(path: Path | str, role: str, ignore: tuple[str, ...] = ()) -> pd.DataFrame:
-    """Read one input file, check it and average replicate rows.
+def collapse_pair(m_raw: pd.DataFrame, s_raw: pd.DataFrame, m_source: str,
+                  s_source: str) -> tuple[pd.DataFrame, pd.DataFrame, dict[str, list[str]]]:
+    """Both checked tables (:func:`check_cells`) with replicate rows averaged and per-run columns dropped.
 
-    Parameters
-    ----------
-    path
-        CSV with ``condition_id``, ``value`` and condition columns.
-    role
-        ``"measured"`` or ``"simulated"`` (for messages).
-    ignore
-        Columns to drop.
+    A column in one table only whose value differs between the replicate rows of a
+    condition (a seed, a run number, a date) describes the run, not the condition: it is
+    dropped and named in the third item.
 
     Returns
     -------
-    pandas.DataFrame
-        One row per ``condition_id``: the conditions as text (stripped),
-        ``value`` as float, ``n_rows`` the number of rows averaged.
+    measured, simulated : pandas.DataFrame
+        As :func:`collapse` returns them.
+    dropped : dict
+        ``{"measured": [...], "simulated": [...]}``: the per-run columns dropped of each.
     """
-    return _collapse(_read_raw(path, role, ignore), role, path, frozenset())[0]
-
-
-def read_pair(
-    measured: Path | str, simulated: Path | str, ignore: tuple[str, ...] = (),
-    quantity: str | None = None, pair: str | None = None,
-) -> tuple[pd.DataFrame, pd.DataFrame, dict[str, list[str]]]:
-    """Both input files as :func:`read_table` reads them, with per-run columns dropped.
-
-    A column in one file only whose value differs between the replicate rows of a
-    condition (a seed, a run number, a date) describes the run, not the condition: it is
-    dropped and named in the third item, ``{"measured": [...], "simulated": [...]}``.
-    With ``quantity`` (and ``pair``) the measured file is in the measured-data format
-    and one series of it is taken (see :func:`_read_raw`).
-    """
-    m_raw = _read_raw(measured, "measured", ignore, quantity, pair)
-    s_raw = _read_raw(simulated, "simulated", ignore)
-    m, m_dropped = _collapse(m_raw, "measured", measured, frozenset(m_raw.columns) - frozenset(s_raw.columns))
-    s, s_dropped = _collapse(s_raw, "simulated", simulated, frozenset(s_raw.columns) - frozenset(m_raw.columns))
+    m, m_dropped = collapse(m_raw, "measured", m_source, frozenset(m_raw.columns) - frozenset(s_raw.columns))
+    s, s_dropped = collapse(s_raw, "simulated", s_source, frozenset(s_raw.columns) - frozenset(m_raw.columns))
     return m, s, {"measured": m_dropped, "simulated": s_dropped}
 
 
@@ -191,7 +137,7 @@ def join_tables(
     Parameters
     ----------
     measured, simulated
-        Tables from :func:`read_table`.
+        Tables from :func:`collapse` (or :func:`collapse_pair`).
     encodings
         Column -> ``"onehot"`` or level -> number mapping.
 

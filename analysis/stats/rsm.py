@@ -48,10 +48,10 @@ import pandas as pd
 from scipy import optimize, stats
 
 from analysis.errors import InputError
-from analysis.tables import numeric_column, parse_assignments, require_columns
+from analysis.tables import numeric_column, require_columns
 
 __all__ = ["Term", "full_quadratic_terms", "term_name", "model_matrix", "Coding", "ModelFit", "fit_model",
-           "backward_eliminate", "solve_target", "factor_columns", "fit_table", "analyse", "parse_reference"]
+           "backward_eliminate", "solve_target", "factor_columns", "fit_table", "analyse"]
 
 Term = tuple[int, ...]  # () intercept, (i,) linear, (i, j) i<j interaction, (i, i) square
 
@@ -637,30 +637,3 @@ def analyse(
             ref = full.coding.code(np.array([reference[s] for s in symbols]))
         out["optimum"] = solve_target(reduced, target, ref, level)
     return out
-
-
-def parse_reference(rule: str, reference: str | None) -> dict[str, float] | None:
-    """The reference point of ``--rule reference`` (checked against the rule).
-
-    Parameters
-    ----------
-    rule
-        ``centre`` or ``reference`` (which point of the target surface :func:`solve_target` picks).
-    reference
-        ``SYMBOL=VALUE,...`` in actual units, or ``None``.
-
-    Returns
-    -------
-    dict or None
-        Symbol to value; ``None`` without a reference.
-
-    Raises
-    ------
-    InputError
-        ``reference`` rule without a point, or a point with the ``centre`` rule.
-    """
-    if rule == "reference" and not reference:
-        raise InputError("--rule reference needs --reference SYMBOL=VALUE,...")
-    if rule == "centre" and reference:
-        raise InputError("--reference is only used with --rule reference")
-    return parse_assignments(reference, "--reference") if reference else None

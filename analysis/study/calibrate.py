@@ -87,15 +87,17 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 import pandas as pd
-from scipy import optimize, stats
-from scipy.stats import qmc
+from scipy import stats
 
 from analysis import contract
+from analysis.contract import RESPONSE
 from analysis.errors import InputError
 from analysis.fileio import atomic_write
+from analysis.layout import RESPONSES
 from analysis.stats import analytic_response
 from analysis.stats.designs import derive_seeds
 from analysis.stats.gp import GaussianProcess
+from analysis.stats.sequential import candidates, check_reachable, chosen_point, consistent_mask, initial_design
 from analysis.stats.verification import verify_values
 from analysis.study import driver
 from analysis.tables import jsonable, parse_list, read_table
@@ -105,12 +107,9 @@ from analysis.tables import jsonable, parse_list, read_table
 # run_id, status ("ok"/"failed") and angle_height_deg (degrees), one row per run.
 Simulator = Callable[[pd.DataFrame], pd.DataFrame]
 
-RESPONSE = "angle_height_deg"
 DEFAULT_FACTORS: tuple[str, ...] = ("E", "F", "G")  # significant in the paper's screening (Table 4)
 PAPER_BBD_REGION: dict[str, tuple[float, float]] = {"E": (0.20, 0.40), "F": (0.31, 0.45), "G": (0.04, 0.10)}
-UNREACHABLE_Z = 3.0  # the target is out of reach when the surrogate's ±3 s band misses it everywhere
-N_CANDIDATES = 1024  # quasi-random points of the region on which the surrogate is searched
-N_SET_CANDIDATES = 4096  # ... and on which the consistent set is mapped
+N_SET_CANDIDATES = 4096  # quasi-random points of the region on which the consistent set is mapped
 N_SAMPLE = 100  # points of the consistent set written out
 ACTUAL_DECIMALS = 5  # proposals are rounded to this many decimals in actual units
 BACKENDS: tuple[str, ...] = ("driver", "analytic")
@@ -381,11 +380,6 @@ def design_table(
     return out
 
 
-def initial_design(k: int, n: int, rng: np.random.Generator) -> np.ndarray:
-    """Latin hypercube of ``n`` points in [−1, 1]^k, optimised for centred discrepancy."""
-    return 2 * qmc.LatinHypercube(d=k, optimization="random-cd", rng=rng).random(n) - 1
-
-
 # ---------------------------------------------------------------- surrogate and solving
 
 def fit_surrogate(settings: Settings, runs: pd.DataFrame, factors_table: pd.DataFrame) -> GaussianProcess:
@@ -397,84 +391,6 @@ def fit_surrogate(settings: Settings, runs: pd.DataFrame, factors_table: pd.Data
                          f"{len(settings.factors) + 2} (failed runs: {failed})")
     return GaussianProcess.fit(coded_points(settings, ok, factors_table), ok[RESPONSE].to_numpy(dtype=float),
                                settings.noise_sd)
-
-
-def candidates(k: int, rng: np.random.Generator, n: int = N_CANDIDATES) -> np.ndarray:
-    """Scrambled Sobol points in [−1, 1]^k (``n`` a power of 2)."""
-    return 2 * qmc.Sobol(d=k, rng=rng).random(n) - 1
-
-
-def check_reachable(gp: GaussianProcess, target: float, cand: np.ndarray, n_runs: int) -> None:
-    """Raise when the surrogate's ±3 s band over the whole region misses the target."""
-    mu, sd = gp.predict(cand)
-    hi, lo = np.max(mu + UNREACHABLE_Z * sd), np.min(mu - UNREACHABLE_Z * sd)
-    if hi < target or lo > target:
-        side = "above" if hi < target else "below"
-        raise InputError(
-            f"target {target:g} deg is out of reach of the region: the surrogate fitted to the {n_runs} runs so far "
-            f"predicts {mu.min():.1f}-{mu.max():.1f} deg over it ({UNREACHABLE_Z:g}-sd band {lo:.1f}-{hi:.1f}), "
-            f"the target lies {side}; widen --region or calibrate other --factors (runs done are kept)")
-
-
-def chosen_point(gp: GaussianProcess, target: float, cand: np.ndarray) -> np.ndarray:
-    """The point with predicted mean = ``target`` closest to the region centre (coded units).
-
-    Parameters
-    ----------
-    gp
-        Surrogate.
-    target
-        Angle to hit.
-    cand
-        Candidate points of the region (starting points of the search).
-
-    Returns
-    -------
-    numpy.ndarray
-        The coded point. When no point of the region is predicted to give the target,
-        the point of closest prediction (its predicted angle, in the design table,
-        then differs from the target).
-    """
-    k = cand.shape[1]
-    mu = gp.mean(cand)
-    bounds = [(-1.0, 1.0)] * k
-    if mu.min() <= target <= mu.max():
-        near = np.argsort(np.abs(mu - target))[: max(8, len(cand) // 50)]
-        starts = cand[near[np.argsort(np.sum(cand[near] ** 2, axis=1))[:3]]]
-        best, best_norm = starts[0], np.inf
-        for z0 in starts:
-            res = optimize.minimize(
-                lambda z: float(z @ z), z0, jac=lambda z: 2 * z, method="SLSQP", bounds=bounds,
-                constraints=[{"type": "eq", "fun": lambda z: gp.mean_and_gradient(z)[0] - target,
-                              "jac": lambda z: gp.mean_and_gradient(z)[1]}],
-                options={"ftol": 1e-10, "maxiter": 200},
-            )
-            z = np.clip(res.x, -1, 1)
-            if abs(gp.mean_and_gradient(z)[0] - target) < 1e-6 and z @ z < best_norm:
-                best, best_norm = z, float(z @ z)
-        return best
-
-    def miss(z: np.ndarray) -> tuple[float, np.ndarray]:
-        m, g = gp.mean_and_gradient(z)
-        return (m - target) ** 2, 2 * (m - target) * g
-
-    res = optimize.minimize(miss, cand[np.argmin(np.abs(mu - target))], jac=True, method="L-BFGS-B", bounds=bounds)
-    return np.clip(res.x, -1, 1)
-
-
-def consistent_mask(gp: GaussianProcess, points: np.ndarray, target: float, target_sd: float,
-                    level: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Which coded points are consistent with the target (module docstring, step 4).
-
-    Returns
-    -------
-    mask, mean, sd, implausibility
-        Per point: consistent or not, the surrogate's mean and latent sd (degrees), and
-        |μ − T|/√(s² + σ_T²).
-    """
-    mu, sd = gp.predict(points)
-    impl = np.abs(mu - target) / np.sqrt(sd**2 + target_sd**2)
-    return impl <= stats.norm.ppf((1 + level) / 2), mu, sd, impl
 
 
 # ---------------------------------------------------------------- the loop
@@ -566,7 +482,7 @@ def run_calibration(settings: Settings, simulator: Simulator, out: Path,
     """
     out = Path(out)
     _prepare(settings, out)
-    path = out / "responses.csv"
+    path = out / RESPONSES
     runs = read_table(path) if path.is_file() else pd.DataFrame()
     batch = 0
     while True:
@@ -590,7 +506,7 @@ def run_calibration(settings: Settings, simulator: Simulator, out: Path,
     sample = pd.DataFrame(result["consistent_set"].pop("sample_table"))
     _write_atomic(sample, out / "consistent_set.csv")
     result["files"] = {name: str(out / name) for name in
-                       ("settings.json", "responses.csv", "consistent_set.csv", "calibration.json")}
+                       ("settings.json", RESPONSES, "consistent_set.csv", "calibration.json")}
     atomic_write(out / "calibration.json", json.dumps(jsonable(result), indent=2, allow_nan=False) + "\n")
     return result
 
@@ -740,7 +656,7 @@ def driver_simulator(runs_dir: Path, profile: str | None = None) -> Simulator:
             raise BackendError(f"the driver refused {design}: {exc}. Runs finished are kept: rerun the same "
                                "command to resume") from None
         print(driver.summary(result, str(runs_dir)), file=sys.stderr)
-        table = read_table(runs_dir / "responses.csv")
+        table = read_table(runs_dir / RESPONSES)
         for col in ("run_id", "status", RESPONSE):
             if col not in table.columns:
                 raise BackendError(f"{runs_dir / 'responses.csv'}: no column {col!r}")

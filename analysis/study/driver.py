@@ -81,6 +81,8 @@ from analysis import contract
 from analysis.contract import RESULT_COLUMNS
 from analysis.errors import InputError
 from analysis.fileio import atomic_write
+from analysis.layout import (CHECKPOINT, COMPACT_STATE, DRIVER_LOG, INPUT_JSON, PARAMS_JSON, RESPONSES, RESULT_JSON,
+                             SUPERSEDED)
 from analysis.paths import FACTORS_CSV, REPOSE_SCRIPT, YADE_PYTHON
 from analysis.stats.designs import DUMMIES_DEFAULT
 from analysis.study import Options
@@ -88,12 +90,6 @@ from analysis.tables import SYMBOL_RE, numeric_column, read_table, require_colum
 
 
 COMMAND_ENV = "QUINOA_REPOSE_COMMAND"
-SUPERSEDED = "_superseded"
-RESPONSES = "responses.csv"
-INPUT_JSON = "input.json"
-DRIVER_LOG = "driver.log"
-CHECKPOINT = "checkpoint.yade.gz"
-COMPACT_STATE = "state.npz"  # repose.STATE: the compact run state git holds of an in-flight run
 STRUCTURAL = ("run_id", "replicate", "seed", "step")
 # A run_id names a folder: no separators, not hidden, not the superseded folder.
 RUN_ID_CHARS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.-")
@@ -309,8 +305,8 @@ def folder_state(folder: Path, resolved: dict[str, Any]) -> str:
         other parameters: must not be touched), or ``run`` (empty, or this row's own
         unfinished or failed attempt).
     """
-    result = read_json(folder / "result.json")
-    echo = read_json(folder / "params.json")
+    result = read_json(folder / RESULT_JSON)
+    echo = read_json(folder / PARAMS_JSON)
     if result is not None:
         if not contract.same_run(result.get("params"), resolved):
             return "stale"
@@ -375,7 +371,7 @@ def kill_running() -> None:
 
 def _classify(code: int, folder: Path, resolved: dict[str, Any]) -> tuple[str, str, dict[str, Any] | None]:
     """(status, failure reason, result) of a run that exited with ``code``."""
-    result = read_json(folder / "result.json")
+    result = read_json(folder / RESULT_JSON)
     if result is not None and not contract.same_run(result.get("params"), resolved):
         result = None
     if code == 0:
@@ -454,7 +450,7 @@ def run_row(spec: RunSpec) -> dict[str, Any]:
             return _outcome(spec, status="failed", failure=BUSY)
         state = folder_state(folder, spec.resolved)
         if state == "done":
-            return _outcome(spec, skipped=True, result=read_json(folder / "result.json"))
+            return _outcome(spec, skipped=True, result=read_json(folder / RESULT_JSON))
         if state != "stale":
             return _outcome(spec, **_execute(spec, fd))
         moved = str(supersede(folder))

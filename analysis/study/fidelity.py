@@ -43,7 +43,9 @@ Points: E, F, G (static friction quinoa-quinoa and quinoa-PLA, rolling friction
 quinoa-quinoa) all at their low, middle or high Table-2 level, the others at middle:
 the low, middle and high angles of the design; ``paper``: the paper's optimum.
 
-The runs go through the study driver (``analysis.study.driver``): ``DIR/<study>/<group>/``
+The studies (:data:`~analysis.fidelity_studies.STUDIES`) and the rule that picks the
+profile are :mod:`analysis.fidelity_studies`' (the report reads them too); this module runs
+and tabulates them. The runs go through the study driver (``analysis.study.driver``): ``DIR/<study>/<group>/``
 are driver folders, so a killed run resumes and a finished one is never repeated.
 Writes ``DIR/fidelity_runs.csv`` (one row per run) and ``DIR/fidelity.csv`` /
 ``DIR/fidelity.md``: per study, point and group the mean and standard deviation of
@@ -52,7 +54,6 @@ its 95 % confidence interval (t distribution over the seed pairs).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -61,83 +62,19 @@ import pandas as pd
 from scipy import stats
 
 from analysis import contract, provenance
+# choose_profile: the rule, read here by name too
+from analysis.fidelity_studies import (COUNT_COLUMNS, RUN_COLUMNS, STUDIES, choose_profile, comparison_lines,
+                                       decision_text, run_rows)
 from analysis.fileio import atomic_write
+from analysis.layout import DESIGN_CSV, FIDELITY_CSV, FIDELITY_MD, FIDELITY_RUNS_CSV, RESPONSES, RESULT_JSON
 from analysis.stats import designs
 from analysis.study import driver
 
-
-REDUCED = contract.REDUCED_HEAP
 # E, F, G [1] of each point; the paper's calibrated point is that of results/paper_full.
 POINTS = {"low": (0.24, 0.32, 0.05), "middle": (0.47, 0.49, 0.12), "high": (0.70, 0.66, 0.19),
           "paper": (0.26, 0.38, 0.08)}
-PLA_PER_QUINOA = 2350.0 / 390.0  # Table 1
-SPRING = {"rolling_model": 0, "rolling_fix_period": 1}  # the relative-rotation spring of issue 32's fixed model
 MIN_SEEDS = 10  # seed pairs before a sequential study first looks at its intervals
 SEED_STEP = 2   # seed pairs added per look: 4 runs keep two workers busy
-TOLERANCE_DEG = 1.0  # issue 18: the default profile's mean paired difference to `paper`, at most
-
-
-@dataclass(frozen=True)
-class Study:
-    """Groups of runs that differ in one setting; ``reference`` is the paper-side group."""
-
-    doc: str
-    groups: dict[str, dict[str, Any]]
-    reference: str
-    points: tuple[str, ...]
-    seeds: int
-    base: dict[str, Any] = field(default_factory=dict)
-    profile: str | None = "fast"  # None: the study's default, ``params.DEFAULT_PROFILE``
-
-
-def modulus(e_quinoa: float) -> dict[str, float]:
-    """Both moduli [Pa] for a quinoa modulus, PLA at Table 1's ratio."""
-    return {"young_quinoa": e_quinoa, "young_pla": round(e_quinoa * PLA_PER_QUINOA, -3)}
-
-
-STUDIES: dict[str, Study] = {
-    # Group names are profile names (choose_profile picks one); the settings over `fast` are that profile's moduli.
-    "profile": Study("`fast` and `mid` against `paper` (reduced heap), paired by seed",
-                     {"fast": {}, "mid": {k: contract.PROFILES["mid"][k] for k in ("young_quinoa", "young_pla")},
-                      "paper": modulus(390e6)}, "paper", ("low", "high"), 25, base=REDUCED),
-    # Issue 32: the fixed model (quinoa-quinoa rolling capped at zero normal force, 0.25 T_R) against
-    # the choices it could make instead; the reference is the study's model.
-    # Its rolling settings are spelled out: the study's model has since become EDEM's (rolling_model 2).
-    "fixed_model": Study("the fixed model against its alternatives (reduced heap, `fast`): 0.20 T_R, "
-                         "EDEM's own-rotation rolling, the per-contact arm, the rolling pass every 2nd step",
-                         {"every_step": SPRING, "dt0.20": SPRING | {"timestep_fraction": 0.20},
-                          "own_rotation": {"rolling_model": 2, "rolling_fix_period": 1},
-                          "contact_arm": {"rolling_model": 1, "rolling_fix_period": 1},
-                          "every_2": SPRING | {"rolling_fix_period": 2}},
-                         "every_step", ("low", "high"), 8, base=REDUCED),
-    # Issue 32, the study's rolling (EDEM's torque, rolling_model 2): its pass every 2nd step with twice
-    # the torque against every step, and 0.20 against the paper's 0.25 T_R.
-    "edem_rolling": Study("EDEM's rolling torque (the study's model) every 2nd step against every step, and "
-                          "0.20 T_R against 0.25 (reduced heap, `fast`)",
-                          {"every_step": {"rolling_fix_period": 1}, "every_2": {},
-                           "dt0.20": {"timestep_fraction": 0.20}},
-                          "every_step", ("low", "high"), 8, base=REDUCED),
-    "modulus": Study("Young's modulus (reduced heap, 0.20 T_R)",
-                     {f"E{int(e / 1e6)}MPa": modulus(e) for e in (2e6, 5e6, 20e6, 100e6, 390e6)},
-                     "E390MPa", ("low", "high"), 4,
-                     base=REDUCED | {"timestep_fraction": 0.20}),
-    "timestep": Study("time step (reduced heap, fast modulus)",
-                      {"dt0.20": {"timestep_fraction": 0.20}, "dt0.35": {"timestep_fraction": 0.35},
-                       "dt0.50": {"timestep_fraction": 0.50}},
-                      "dt0.20", ("low", "high"), 6, base=REDUCED),
-    "paper_point": Study("seed-to-seed spread at the paper's calibrated point (full size), beside "
-                         "the full `paper`-profile run of results/paper_full",
-                         {"fast": {}}, "fast", ("paper",), 4),
-    "calibrated": Study("four seeds at full size at the paper's calibrated point under the study's default "
-                        "profile: the run cost and run-to-run spread the full study is planned from",
-                        {"default": {}}, "default", ("paper",), 4, profile=None),
-    "full_heap": Study("feed stopped when the heap is full (full size)",
-                       {"fed6000": {"full_heap_ratio": 0.0, "n_grains": 6000}, "full_stop": {}},
-                       "fed6000", ("high",), 2),
-    "feed_rate": Study("feed rate (full size)",
-                       {"rate2000": {"generation_rate": 2000.0}, "rate3000": {}},
-                       "rate2000", ("middle",), 2),
-}
 
 
 def point_table(points: tuple[str, ...], seeds: int) -> pd.DataFrame:
@@ -199,7 +136,7 @@ def run_study(name: str, out: Path, workers: int | None, seeds: int | None = Non
             if _finished(folder, table["run_id"]):
                 continue  # never rewrite a group's design down to fewer rows than it holds
             folder.mkdir(parents=True, exist_ok=True)
-            design = folder / "design.csv"
+            design = folder / DESIGN_CSV
             table.to_csv(design, index=False)
             options = driver.RunOptions(profile=study.profile or contract.DEFAULT_PROFILE, workers=workers,
                                         overrides={**study.base, **settings})
@@ -218,7 +155,7 @@ def run_study(name: str, out: Path, workers: int | None, seeds: int | None = Non
 
 def _finished(folder: Path, run_ids: pd.Series) -> bool:
     """True when every run of ``run_ids`` has a result in ``folder`` (the driver checks it on a run)."""
-    return all((folder / rid / "result.json").exists() for rid in run_ids)
+    return all((folder / rid / RESULT_JSON).exists() for rid in run_ids)
 
 
 def enough(table: pd.DataFrame, study: str, target_ci: float) -> bool:
@@ -230,86 +167,12 @@ def enough(table: pd.DataFrame, study: str, target_ci: float) -> bool:
             and bool((sub["diff_ci95_deg"] <= target_ci).all()))
 
 
-def choose_profile(table: pd.DataFrame, tolerance: float = TOLERANCE_DEG,
-                   cap: int | None = None) -> dict[str, Any]:
-    """The study's default profile by issue 18's rule, from :func:`compare`'s table.
-
-    Rule: of the ``profile`` study's groups (named after profiles), the cheapest (least
-    median wall time summed over the points) whose mean paired difference to `paper` lies
-    within +-``tolerance`` [deg] at every point; if none but `paper` does, `fast` all the
-    same, its bias stated beside it (the full study at `paper` costs days per run).
-
-    Parameters
-    ----------
-    table
-        :func:`compare`'s table.
-    tolerance
-        [deg] for the mean difference and for the intervals' half widths.
-    cap
-        Seed pairs at which the comparison stops however wide its intervals (default the
-        ``profile`` study's seeds, 25: what the sequential run does).
-
-    Returns
-    -------
-    dict
-        ``profile`` (the choice), ``within`` (True when the choice passed the rule),
-        ``complete`` (the comparison is decisive: every paired interval's half width at
-        most ``tolerance``, or every group at every point at ``cap`` pairs), ``at_cap``
-        (decisive by the cap with an interval still wider), ``differences``
-        (``{group: {point: [diff, ci95]}}`` [deg], points with at least one seed pair;
-        ci95 NaN with one).
-    """
-    study = STUDIES["profile"]
-    cap = study.seeds if cap is None else cap
-    sub = table[table["study"] == "profile"]
-    others = sub[sub["group"] != study.reference]
-    others = others[np.isfinite(others["diff_deg"].astype(float))]  # points without pairs yet
-    diffs = {g: {r.point: [float(r.diff_deg), float(r.diff_ci95_deg)] for r in t.itertuples()}
-             for g, t in others.groupby("group", sort=False)}
-    cost = others.groupby("group")["wall_median_s"].sum().sort_values()
-    passing = [g for g in cost.index
-               if set(diffs[g]) == set(study.points)
-               and all(abs(d) <= tolerance for d, _ in diffs[g].values())]
-    choice = passing[0] if passing else "fast"
-    every_point = bool(diffs) and all(set(d) == set(study.points) for d in diffs.values())
-    narrow = every_point and all(ci <= tolerance for d in diffs.values() for _, ci in d.values())
-    pairs = others["pairs"] if "pairs" in others else pd.Series(0, index=others.index)
-    at_cap = every_point and not narrow and bool((pairs >= cap).all())
-    return {"profile": choice, "within": bool(passing), "complete": narrow or at_cap, "at_cap": at_cap,
-            "differences": diffs}
-
-
-def paired_text(diff: float, ci95: float) -> str:
-    """A paired difference and its 95 % half width [deg] as text ("-0.71 ± 1.11°"; one pair: no ±)."""
-    return f"{diff:+.2f}" + (f" ± {ci95:.2f}°" if np.isfinite(ci95) else "° (one pair)")
-
-
-def decision_text(table: pd.DataFrame) -> str:
-    """One paragraph: the profile :func:`choose_profile` picks, why, and how sure the comparison is."""
-    c = choose_profile(table)
-    if not c["differences"]:
-        return "No paired difference to `paper` yet: no profile chosen."
-    parts = [f"{paired_text(d, ci)} at the {p} point" for p, (d, ci) in c["differences"].get(c["profile"], {}).items()]
-    head = (f"Study profile by issue 18's rule: **`{c['profile']}`**, "
-            + ("its mean paired difference to `paper` within ±1° at every point" if c["within"] else
-               "though no profile but `paper` is within ±1° at every point: its bias must be stated")
-            + (f" ({'; '.join(parts)}; 95 % intervals)." if parts else "."))
-    if c["at_cap"]:
-        head += (f" Decided at the cap of {STUDIES['profile'].seeds} seed pairs, with an interval still "
-                 "wider than ±1°.")
-    elif not c["complete"]:
-        head += (" **Not decisive yet**: an interval is wider than ±1° or a point lacks pairs "
-                 "(`--target-ci 1` adds seed pairs until none is, up to "
-                 f"{STUDIES['profile'].seeds}).")
-    return head
-
-
 def collect(out: Path) -> pd.DataFrame:
     """Every group's ``responses.csv`` found under ``out``, tagged with study, group and point."""
     rows = []
     for name, study in STUDIES.items():
         for group in study.groups:
-            f = out / name / group / driver.RESPONSES
+            f = out / name / group / RESPONSES
             if f.exists():
                 r = pd.read_csv(f)
                 r.insert(0, "group", group)
@@ -377,26 +240,6 @@ def modulus_trend(runs: pd.DataFrame) -> dict[str, float] | None:
             "p_value": float(fit.pvalues["log10_E"]), "resid_sd_deg": float(np.sqrt(fit.scale)), "n": int(len(m))}
 
 
-RUN_COLUMNS: dict[str, str] = {
-    "run_id": "run", "profile": "profile", "angle_height_deg": "apex angle [deg]",
-    "angle_top5_deg": "top-5 angle [deg]", "angle_profile_deg": "flank angle [deg]",
-    "grains_on_chassis": "grains on chassis", "simulated_time_s": "simulated [s]", "steps": "steps",
-    "wall_time_s": "wall [s]", "cpu_time_s": "CPU [s]", "rolling_fix_cpu_s": "PLA pass CPU [s]",
-    "peak_memory_mb": "peak memory [MB]"}
-# read back from CSV as floats, printed as counts
-COUNT_COLUMNS = frozenset({"grains_on_chassis", "steps"})
-
-
-def run_rows(runs: pd.DataFrame, study: str) -> pd.DataFrame:
-    """One row per finished run of ``study``: :data:`RUN_COLUMNS` (units in the labels) that exist."""
-    sub = runs[(runs["study"] == study) & (runs["status"] == "ok")].copy()
-    if "profile_effective" in sub and "profile" in sub:
-        # What the physics was (a `fast` run with `mid`'s moduli is `mid`); runs made
-        # before result.json recorded it show the profile asked for.
-        sub["profile"] = sub["profile_effective"].where(sub["profile_effective"].notna(), sub["profile"])
-    return sub[[c for c in RUN_COLUMNS if c in sub.columns]].reset_index(drop=True)
-
-
 def _run_lines(rows: pd.DataFrame) -> list[str]:
     """``run_rows`` as Markdown, with the spread of each reading over the runs."""
     heads = [RUN_COLUMNS[c] for c in rows.columns]
@@ -454,21 +297,21 @@ def _cell(v: Any, count: bool = False) -> str:
 
 def markdown(table: pd.DataFrame, trend: dict[str, float] | None = None,
              runs: pd.DataFrame | None = None) -> str:
-    """The comparison as a Markdown table per study."""
+    """``fidelity.md``: per study its table, as the report shows it, and that study's extras.
+
+    Returns
+    -------
+    str
+        Markdown: each study's :func:`~analysis.fidelity_studies.comparison_lines`, then the
+        rolling pass's CPU share (with ``runs``), the calibrated point's runs and the modulus
+        trend (with ``trend``).
+    """
     lines = ["# Fidelity of the softened profiles", "",
              "Written by `benchmarks/fidelity.py` from the runs under this folder. Angle: Eq. (1) "
              "[deg]; difference: the group minus the study's reference, paired by seed, with the "
              "half width of its 95 % confidence interval.", ""]
     for study, sub in table.groupby("study", sort=False):
-        lines += [f"## {study}: {STUDIES[study].doc}", "",
-                  "| point | group | n | pairs | angle mean | sd | profile angle | diff to "
-                  f"{STUDIES[study].reference} | 95 % CI | wall median [s] |",
-                  "|---|---|---|---|---|---|---|---|---|---|"]
-        for _, r in sub.iterrows():
-            lines.append(f"| {r.point} | {r.group} | {r.n} | {r.pairs} | {r.angle_mean_deg:.2f} | {r.angle_sd_deg:.2f} | "
-                         f"{r.profile_mean_deg:.2f} | {r.diff_deg:+.2f} | ±{r.diff_ci95_deg:.2f} | "
-                         f"{r.wall_median_s:.0f} |")
-        lines.append("")
+        lines += [*comparison_lines(str(study), sub, "##"), ""]
         if runs is not None:
             lines += _pass_lines(pass_share(runs, study))
         if study == "calibrated" and runs is not None:
@@ -490,7 +333,7 @@ def segment_lines(out: Path, runs: pd.DataFrame) -> list[str]:
     """
     lines = []
     for _, r in runs[runs["status"] == "ok"].iterrows():
-        res = driver.read_json(out / r["study"] / r["group"] / r["run_id"] / "result.json")
+        res = driver.read_json(out / r["study"] / r["group"] / r["run_id"] / RESULT_JSON)
         segs = ((res or {}).get("provenance") or {}).get("segments") or []
         if len(segs) < 2:
             continue
@@ -532,14 +375,14 @@ def write_tables(out: Path) -> str | None:
     if all_runs.empty:
         return None
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write(out / "fidelity_runs.csv", all_runs.to_csv(index=False))
+    atomic_write(out / FIDELITY_RUNS_CSV, all_runs.to_csv(index=False))
     table = compare(all_runs)
-    atomic_write(out / "fidelity.csv", table.to_csv(index=False))
+    atomic_write(out / FIDELITY_CSV, table.to_csv(index=False))
     text = markdown(table, modulus_trend(all_runs), all_runs)
     segments = segment_lines(out, all_runs)
     if segments:
         text += "\n" + "\n".join(segments)
     if "profile" in set(table["study"]):
         text += "\n" + decision_text(table) + "\n"
-    atomic_write(out / "fidelity.md", text)
+    atomic_write(out / FIDELITY_MD, text)
     return text

@@ -22,11 +22,14 @@ import numpy as np
 import pandas as pd
 
 from analysis import contract, figures
+from analysis.contract import RESPONSE
 from analysis.errors import InputError
+from analysis.layout import DECISIONS_JSON, DESIGN_CSV, FIGURES, STAGE_ANALYSIS
 from analysis.stats import rsm
 from analysis.stats.designs import box_behnken
 from analysis.study import Options
-from analysis.study.stages.common import RESPONSE, announce, decision, read_csv, read_json, run_stage_design, stage_dir, target_of, write_json
+from analysis.study.stages.common import (announce, decision, parse_reference, read_csv, read_json,
+                                          run_stage_design, stage_dir, target_of, write_json)
 from analysis.tables import parse_assignments
 
 
@@ -122,12 +125,12 @@ def choose_optimum(analysis: dict, reduced: rsm.ModelFit, override: dict[str, fl
 def main(args: Options) -> int:
     """Run the Box-Behnken design, fit, reduce and solve for the target."""
     target = target_of(args)
-    reference = rsm.parse_reference(args.rule, args.reference)
+    reference = parse_reference(args.rule, args.reference)
     override = parse_assignments(args.optimum, "--optimum") if args.optimum else None
     steep_dir = stage_dir(args.results, "steepest")
-    steepest = read_json(steep_dir / "steepest.json", "steepest")
-    automatic = read_json(steep_dir / "decisions.json", "steepest")["best_step"]["automatic"]
-    symbols, low, high, lev = levels(steepest, read_csv(steep_dir / "design.csv", "steepest"), automatic)
+    steepest = read_json(steep_dir / STAGE_ANALYSIS["steepest"], "steepest")
+    automatic = read_json(steep_dir / DECISIONS_JSON, "steepest")["best_step"]["automatic"]
+    symbols, low, high, lev = levels(steepest, read_csv(steep_dir / DESIGN_CSV, "steepest"), automatic)
     announce("bbd", "levels", lev)
     factors = contract.factors()
     table = box_behnken(factors, symbols, low, high, args.centre, args.base_seed)
@@ -141,9 +144,9 @@ def main(args: Options) -> int:
     announce("bbd", "calibrated point", opt)
     folder = stage_dir(args.results, "bbd")
     analysis["parameters"] = {s: factors.at[s, "name"] for s in symbols}
-    write_json(folder / "rsm.json", analysis)
-    write_json(folder / "decisions.json", {"levels": lev, "reduced_model": red, "optimum": opt})
-    fig = folder / "figures"
+    write_json(folder / STAGE_ANALYSIS["bbd"], analysis)
+    write_json(folder / DECISIONS_JSON, {"levels": lev, "reduced_model": red, "optimum": opt})
+    fig = folder / FIGURES
     for t in reduced.terms:
         if len(t) == 2 and t[0] != t[1]:
             i, j = t

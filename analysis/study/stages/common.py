@@ -1,9 +1,10 @@
 """What the study's stages share: folders, options, running a design, decisions.
 
-Each stage writes ``<results>/<stage>/``: ``design.csv`` (generated), the run folders,
-``responses.csv`` (the driver's), its analysis as JSON, ``decisions.json``, ``stage.json``
-(the options it ran with, its run counts and its ``provenance``: the project commit and
-whether the tree had uncommitted changes) and ``figures/``. A stage reads only the
+Each stage writes ``<results>/<stage>/`` (the names: :mod:`analysis.layout`): ``design.csv``
+(generated), the run folders, ``responses.csv`` (the driver's), its analysis as JSON,
+``decisions.json``, ``stage.json`` (the options it ran with, its run counts and its
+``provenance``: the project commit and whether the tree had uncommitted changes) and
+``figures/``. A stage reads only the
 files of earlier stages, so the chain can stop and restart anywhere; running a stage
 again regenerates the same design, and the driver skips the runs already done.
 """
@@ -16,32 +17,21 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from analysis.contract import measured_angle
 from analysis.errors import InputError
 from analysis.fileio import write_if_changed
-from analysis.measured import load_measured, lookup
+from analysis.layout import DESIGN_CSV, STAGE_JSON, STAGES, stage_dir  # STAGES: analysis.cli reads it here
 from analysis.provenance import provenance
 from analysis.study import Options
 from analysis.study import driver
-from analysis.tables import jsonable
+from analysis.tables import jsonable, parse_assignments
 
 
-STAGES: tuple[str, ...] = ("pb", "steepest", "bbd", "verify")
-RESPONSE = "angle_height_deg"  # the paper's Eq. (1) angle [deg]
 BASE_SEED = 20240501  # the base seed of the committed doe_tables/ designs
 
 
 class StageFailed(Exception):
     """Runs of the stage failed: the stage stops (exit status 1) and names them."""
-
-
-def measured_angle() -> float:
-    """The measured repose angle [deg] of ``doe_tables/measured.csv`` (28.14, the paper's)."""
-    return lookup(load_measured(), "repose_angle")
-
-
-def stage_dir(results: Path, stage: str) -> Path:
-    """``<results>/<stage>``."""
-    return Path(results) / stage
 
 
 def target_of(args: Options) -> float:
@@ -108,12 +98,12 @@ def run_stage_design(stage: str, table: pd.DataFrame, args: Options,
     """
     options = driver.run_options(args)  # before the design is written: a bad option changes nothing
     folder = stage_dir(args.results, stage)
-    design = folder / "design.csv"
+    design = folder / DESIGN_CSV
     write_text(design, table.to_csv(index=False, float_format="%.10g"))  # designs.write_table's format
     print(f"[{stage}] {len(table)} runs in {folder} (profile {options.profile})", flush=True)
     result = driver.run_design(design, folder, options, label=stage)
     print(f"[{stage}] " + driver.summary(result, "runs"), flush=True)
-    write_json(folder / "stage.json", {
+    write_json(folder / STAGE_JSON, {
         "stage": stage, "profile": options.profile, "overrides": options.overrides,
         "base_seed": args.base_seed, "runs": len(table), "failed": result.failed,
         "wall_time_s_total": float(np.nansum(pd.to_numeric(result.responses["wall_time_s"], errors="coerce"))),
@@ -129,3 +119,30 @@ def run_stage_design(stage: str, table: pd.DataFrame, args: Options,
 def ok_rows(responses: pd.DataFrame) -> pd.DataFrame:
     """The rows whose run finished with status ok."""
     return responses[responses["status"] == "ok"].reset_index(drop=True)
+
+
+def parse_reference(rule: str, reference: str | None) -> dict[str, float] | None:
+    """The reference point of ``--rule reference`` (checked against the rule).
+
+    Parameters
+    ----------
+    rule
+        ``centre`` or ``reference`` (which point of the target surface :func:`analysis.stats.rsm.solve_target` picks).
+    reference
+        ``SYMBOL=VALUE,...`` in actual units, or ``None``.
+
+    Returns
+    -------
+    dict or None
+        Symbol to value; ``None`` without a reference.
+
+    Raises
+    ------
+    InputError
+        ``reference`` rule without a point, or a point with the ``centre`` rule.
+    """
+    if rule == "reference" and not reference:
+        raise InputError("--rule reference needs --reference SYMBOL=VALUE,...")
+    if rule == "centre" and reference:
+        raise InputError("--reference is only used with --rule reference")
+    return parse_assignments(reference, "--reference") if reference else None

@@ -16,11 +16,13 @@ Writes ``<results>/pb/``: ``design.csv``, runs, ``responses.csv``, ``screening.j
 from __future__ import annotations
 
 from analysis import contract, figures
+from analysis.contract import RESPONSE
 from analysis.errors import InputError
+from analysis.layout import DECISIONS_JSON, FIGURES, STAGE_ANALYSIS
 from analysis.stats import screening
 from analysis.stats.designs import plackett_burman
 from analysis.study import Options
-from analysis.study.stages.common import RESPONSE, announce, decision, run_stage_design, stage_dir, write_json, write_text
+from analysis.study.stages.common import announce, decision, run_stage_design, stage_dir, write_json, write_text
 from analysis.tables import parse_list
 
 
@@ -81,12 +83,12 @@ def main(args: Options) -> int:
     responses = run_stage_design("pb", table, args)
     result = screening.screen(responses, RESPONSE, symbols, dummies, args.screen_alpha)
     folder = stage_dir(args.results, "pb")
-    write_json(folder / "screening.json", result)
+    write_json(folder / STAGE_ANALYSIS["pb"], result)
     effects = screening.effects_table(result)
     effects.insert(1, "parameter", [factors.at[s, "name"] for s in effects["symbol"]])
     write_text(folder / "effects.csv", effects.to_csv(index=False, float_format="%.6g"))
-    figures.pareto(result, folder / "figures" / "pareto.png")
+    figures.pareto(result, folder / FIGURES / "pareto.png")
     chosen = choose_significant(result, override, symbols)
     announce("pb", "significant factors", chosen)
-    write_json(folder / "decisions.json", {"significant": chosen})
+    write_json(folder / DECISIONS_JSON, {"significant": chosen})
     return 0

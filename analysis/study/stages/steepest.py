@@ -24,10 +24,12 @@ import numpy as np
 import pandas as pd
 
 from analysis import contract, figures
+from analysis.contract import RESPONSE
 from analysis.errors import InputError
+from analysis.layout import DECISIONS_JSON, FIGURES, STAGE_ANALYSIS
 from analysis.stats.designs import steepest_ascent
 from analysis.study import Options
-from analysis.study.stages.common import RESPONSE, StageFailed, announce, decision, ok_rows, read_json, run_stage_design, stage_dir, target_of, write_json
+from analysis.study.stages.common import StageFailed, announce, decision, ok_rows, read_json, run_stage_design, stage_dir, target_of, write_json
 from analysis.tables import parse_assignments
 
 
@@ -92,8 +94,8 @@ def main(args: Options) -> int:
     """Run the path and choose its best step."""
     target = target_of(args)
     pb = stage_dir(args.results, "pb")
-    symbols = read_json(pb / "decisions.json", "pb")["significant"]["value"]
-    effects = read_json(pb / "screening.json", "pb")["effects"]
+    symbols = read_json(pb / DECISIONS_JSON, "pb")["significant"]["value"]
+    effects = read_json(pb / STAGE_ANALYSIS["pb"], "pb")["effects"]
     factors = contract.factors()
     if args.steps < 2:
         raise InputError("--steps: a path needs at least 2 steps")
@@ -112,15 +114,15 @@ def main(args: Options) -> int:
     best = choose_step(ok["step"].to_numpy(), rel, failed, args.best_step)
     announce("steepest", "best step", best)
     folder = stage_dir(args.results, "steepest")
-    write_json(folder / "steepest.json", {
+    write_json(folder / STAGE_ANALYSIS["steepest"], {
         "factors": symbols, "parameters": [factors.at[s, "name"] for s in symbols],
         "start": dict(zip(symbols, start)), "end": dict(zip(symbols, end)),
         "increment": dict(zip(symbols, increment)), "steps": args.steps, "target": target,
         "relative_error_pct": {int(k): r for k, r in zip(ok["step"], rel)}, "failed_steps": failed,
         "best_step": best["value"],
     })
-    write_json(folder / "decisions.json", {"path": path, "best_step": best})
+    write_json(folder / DECISIONS_JSON, {"path": path, "best_step": best})
     if len(ok) >= 2:
         figures.steepest_plot(ok["step"].to_numpy(), ok[RESPONSE].to_numpy(float), target, RESPONSE,
-                              folder / "figures" / "steepest.png")
+                              folder / FIGURES / "steepest.png")
     return 0
