@@ -22,6 +22,7 @@ import pandas as pd
 from analysis import contract, figures, report
 from analysis.errors import InputError
 from analysis.fileio import atomic_write
+from analysis.layout import MODEL_ERROR_SUMMARY
 from analysis.measured import load_measured, lookup
 from analysis.paths import FACTORS_CSV, MEASURED_CSV, RESULTS
 from analysis.stats import designs, discrepancy, joining, rsm, screening, verification
@@ -636,7 +637,7 @@ def _model_error(args: argparse.Namespace) -> int:
         return extension.check_main(args, model_error.measured_factors(args.measured))
     measured = load_measured(args.measured)
     s = model_error.summarize(args.results, lookup(measured, "repose_angle"), measured)
-    path = model_error.folder(args.results) / "summary.json"
+    path = model_error.folder(args.results) / MODEL_ERROR_SUMMARY
     path.parent.mkdir(parents=True, exist_ok=True)
     # strict JSON: the sd and interval of a single run are null, not NaN
     text = json.dumps(jsonable(s), indent=1, allow_nan=False)

@@ -16,6 +16,9 @@ A results folder (``results/`` or ``--results``)::
         _superseded/             run folders of rows that changed, moved aside by the driver
     fidelity/, profile_check/,   side studies of the profiles (benchmarks/fidelity.py):
     calibrated_point/            fidelity_runs.csv, fidelity.csv, fidelity.md
+    calibrate/calibration.json   the sequential calibration
+    model_error/summary.json     the model-error study
+    speed/profiles.json          the cost per run of the profiles
     report.md
 
 The YADE side (``yade_scripts/repose.py``) cannot import this package: it spells the run
@@ -28,7 +31,8 @@ from pathlib import Path
 __all__ = ["STAGES", "STAGE_ANALYSIS", "DESIGN_CSV", "RESPONSES", "DECISIONS_JSON", "STAGE_JSON", "FIGURES",
            "INPUT_JSON", "PARAMS_JSON", "RESULT_JSON", "HEAP_CSV", "TRACE_CSV", "YADE_LOG", "DRIVER_LOG",
            "CHECKPOINT", "COMPACT_STATE", "RUN_FILES", "SUPERSEDED", "FIDELITY", "PROFILE_CHECK",
-           "CALIBRATED_POINT", "FIDELITY_CSV", "FIDELITY_RUNS_CSV", "FIDELITY_MD", "REPORT_MD", "stage_dir"]
+           "CALIBRATED_POINT", "FIDELITY_CSV", "FIDELITY_RUNS_CSV", "FIDELITY_MD", "CALIBRATE", "CALIBRATION_JSON",
+           "MODEL_ERROR", "MODEL_ERROR_SUMMARY", "SPEED", "PROFILES_JSON", "REPORT_MD", "stage_dir"]
 
 # The chain's stages, in order; each is a folder of the results folder.
 STAGES: tuple[str, ...] = ("pb", "steepest", "bbd", "verify")
@@ -65,6 +69,14 @@ CALIBRATED_POINT = "calibrated_point"
 FIDELITY_CSV = "fidelity.csv"            # per study, point and group: means and paired differences
 FIDELITY_RUNS_CSV = "fidelity_runs.csv"  # one row per run
 FIDELITY_MD = "fidelity.md"
+
+# Other studies' folders and the file of each that the report reads.
+CALIBRATE = "calibrate"                # python -m analysis calibrate --out results/calibrate
+CALIBRATION_JSON = "calibration.json"
+MODEL_ERROR = "model_error"            # python -m analysis model-error
+MODEL_ERROR_SUMMARY = "summary.json"
+SPEED = "speed"                        # benchmarks/bench_profiles.py --json
+PROFILES_JSON = "profiles.json"
 
 REPORT_MD = "report.md"
 

@@ -9,7 +9,7 @@ import pandas as pd
 
 from analysis.contract import measured_angle
 from analysis.report.markdown import fmt, include_markdown, interval, md_table, not_run, num, shown_path
-from analysis.layout import STAGES
+from analysis.layout import CALIBRATE, CALIBRATION_JSON, STAGES
 
 __all__ = ["chain_runs", "point_text", "calibration_section"]
 
@@ -58,7 +58,7 @@ def calibration_section(results: Path, study: dict, factors: pd.DataFrame) -> li
         run yet" lines name the commands of what is missing.
     """
     r = shown_path(results)
-    path = results / "calibrate" / "calibration.json"
+    path = results / CALIBRATE / CALIBRATION_JSON
     cal = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else None
     runs = chain_runs(study)
     v = study["verify"]["analysis"]

@@ -7,7 +7,7 @@ from typing import Any
 
 import pandas as pd
 
-from analysis.layout import RESPONSES
+from analysis.layout import MODEL_ERROR, MODEL_ERROR_SUMMARY, RESPONSES
 from analysis.report.markdown import fmt, include_markdown, interval, md_table, not_run, num, shown_path
 
 __all__ = ["GRAIN_ROWS", "model_error_section"]
@@ -136,8 +136,8 @@ def model_error_section(results: Path) -> list[str]:
         ``model_error/cause.md`` included if present.
     """
     r = shown_path(results)
-    folder = results / "model_error"
-    path = folder / "summary.json"
+    folder = results / MODEL_ERROR
+    path = folder / MODEL_ERROR_SUMMARY
     lines: list[str] = []
     # Runs from before issue 18 have no apex reading in their responses (angle_top5_deg is new).
     measured = folder / "measured" / RESPONSES

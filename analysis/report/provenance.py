@@ -12,14 +12,14 @@ from pathlib import Path
 
 import pandas as pd
 
-from analysis.layout import RESULT_JSON, STAGES, SUPERSEDED
+from analysis.layout import CALIBRATE, FIDELITY, MODEL_ERROR, RESULT_JSON, SPEED, STAGES, SUPERSEDED
 from analysis.report.markdown import md_table, shown_path
 
 __all__ = ["NOT_RECORDED", "REPORTED_FOLDERS", "run_commits", "provenance_section"]
 
 NOT_RECORDED = "not recorded"
 # The folders under results/ whose runs the report shows: the chain's stages and the side studies.
-REPORTED_FOLDERS: tuple[str, ...] = (*STAGES, "calibrate", "fidelity", "speed", "model_error")
+REPORTED_FOLDERS: tuple[str, ...] = (*STAGES, CALIBRATE, FIDELITY, SPEED, MODEL_ERROR)
 
 
 def _label(prov: object) -> str:

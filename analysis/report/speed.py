@@ -8,7 +8,7 @@ import pandas as pd
 
 from analysis import contract
 from analysis.fidelity_studies import choose_profile, comparison_lines, decision_text
-from analysis.layout import FIDELITY, FIDELITY_CSV, PROFILE_CHECK
+from analysis.layout import FIDELITY, FIDELITY_CSV, PROFILE_CHECK, PROFILES_JSON, SPEED
 from analysis.report.markdown import fmt, interval, md_table, not_run, num, shown_path, sig
 from analysis.report.settling import settling_section
 
@@ -120,7 +120,7 @@ def profiles_section(results: Path) -> list[str]:
         figure, the ratio paper/fast) and whether the paper's wall time is a projection;
         a "not run yet" line when the file is missing.
     """
-    path = results / "speed" / "profiles.json"
+    path = results / SPEED / PROFILES_JSON
     if not path.is_file():
         r = shown_path(results)
         return [not_run(f".venv/bin/python benchmarks/bench_profiles.py --fast {r}/fidelity/paper_point/fast "

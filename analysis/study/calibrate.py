@@ -93,7 +93,7 @@ from analysis import contract
 from analysis.contract import RESPONSE
 from analysis.errors import InputError
 from analysis.fileio import atomic_write
-from analysis.layout import RESPONSES
+from analysis.layout import CALIBRATION_JSON, RESPONSES
 from analysis.stats import analytic_response
 from analysis.stats.designs import derive_seeds
 from analysis.stats.gp import GaussianProcess
@@ -506,8 +506,8 @@ def run_calibration(settings: Settings, simulator: Simulator, out: Path,
     sample = pd.DataFrame(result["consistent_set"].pop("sample_table"))
     _write_atomic(sample, out / "consistent_set.csv")
     result["files"] = {name: str(out / name) for name in
-                       ("settings.json", RESPONSES, "consistent_set.csv", "calibration.json")}
-    atomic_write(out / "calibration.json", json.dumps(jsonable(result), indent=2, allow_nan=False) + "\n")
+                       ("settings.json", RESPONSES, "consistent_set.csv", CALIBRATION_JSON)}
+    atomic_write(out / CALIBRATION_JSON, json.dumps(jsonable(result), indent=2, allow_nan=False) + "\n")
     return result
 
 

@@ -61,6 +61,7 @@ from scipy import stats
 from analysis import contract
 from analysis.errors import InputError
 from analysis.fileio import atomic_write
+from analysis.layout import MODEL_ERROR, RESPONSES
 from analysis.measured import load_measured, lookup
 from analysis.paths import MEASURED_CSV
 from analysis.stats import designs
@@ -76,7 +77,7 @@ BASE_SEED = 20241213
 
 def folder(results: Path) -> Path:
     """``results/model_error``."""
-    return results / "model_error"
+    return results / MODEL_ERROR
 
 
 def variant_folder(results: Path, variant: str, heap: str = "full") -> Path:
@@ -175,9 +176,9 @@ def compare(results: Path, heap: str, target: float | None) -> dict[str, Any]:
     samples, flanks = {}, {}
     for variant in VARIANTS:
         d = variant_folder(results, variant, heap)
-        if not (d / driver.RESPONSES).exists():
+        if not (d / RESPONSES).exists():
             continue
-        r = read_table(d / driver.RESPONSES)
+        r = read_table(d / RESPONSES)
         require_columns(r, SUMMARY_COLUMNS)
         ok = r[r["status"] == "ok"]
         if ok.empty:
