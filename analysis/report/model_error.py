@@ -7,6 +7,7 @@ from typing import Any
 
 import pandas as pd
 
+from analysis.layout import MODEL_ERROR, MODEL_ERROR_SUMMARY, RESPONSES
 from analysis.report.markdown import fmt, include_markdown, interval, md_table, not_run, num, shown_path
 
 __all__ = ["GRAIN_ROWS", "model_error_section"]
@@ -135,11 +136,11 @@ def model_error_section(results: Path) -> list[str]:
         ``model_error/cause.md`` included if present.
     """
     r = shown_path(results)
-    folder = results / "model_error"
-    path = folder / "summary.json"
+    folder = results / MODEL_ERROR
+    path = folder / MODEL_ERROR_SUMMARY
     lines: list[str] = []
     # Runs made before the apex reading have no angle_top5_deg column in their responses.
-    measured = folder / "measured" / "responses.csv"
+    measured = folder / "measured" / RESPONSES
     if measured.is_file() and "angle_top5_deg" not in measured.read_text(encoding="utf-8").splitlines()[0]:
         lines += ["**Old rolling model.** These runs were made before issue 18: rolling spring "
                   "k_r = 2.25 k_n (μ_r R*)², cap arm the member radius, Eq. (1) at the median of the five "
