@@ -205,7 +205,7 @@ PROFILES: dict[str, dict[str, Any]] = {"paper": _PAPER, "fast": _FAST, "mid": _M
 REDUCED_HEAP: dict[str, Any] = {"chassis_diameter": 0.02, "outlet_height": 0.01,
                                 "funnel_top_diameter": 0.024, "n_grains": 600}
 # `paper` until the comparison under EDEM's rolling torque (rolling_model 2) decides.  The rule
-# (analysis.study.fidelity.choose_profile): the cheapest profile whose mean paired difference to
+# (analysis.fidelity_studies.choose_profile): the cheapest profile whose mean paired difference to
 # `paper` is within +-1 deg at both design points (benchmarks/fidelity.py --study profile --out
 # results/profile_check --target-ci 1; reduced heap, apex angle, >= 24 seed pairs a point).  On the
 # model before the quinoa-quinoa rolling fix it chose `mid` (results/profile_check_old_model: `mid`
