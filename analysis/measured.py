@@ -151,6 +151,22 @@ def _to_number(raw: pd.Series, column: str, *, integer: bool = False) -> pd.Seri
     return numbers.astype(float)
 
 
+def read_text_csv(path: Path, label: str) -> pd.DataFrame:
+    """A CSV file with every cell as text and the header names stripped.
+
+    ``InputError`` starting with ``label`` (the file, or the option that named it) if the
+    file is missing, not UTF-8 or not CSV.
+    """
+    if not path.is_file():
+        raise InputError(f"{label}: no such file")
+    try:
+        raw = pd.read_csv(io.StringIO(read_utf8(path)), dtype=str, keep_default_na=False)
+    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise InputError(f"{label}: cannot read as CSV ({exc})") from exc
+    raw.columns = [c.strip() for c in raw.columns]
+    return raw
+
+
 def load_measured(path: Path | str = MEASURED_CSV) -> pd.DataFrame:
     """Read and validate a measured-data CSV.
 
@@ -174,13 +190,7 @@ def load_measured(path: Path | str = MEASURED_CSV) -> pd.DataFrame:
         ``measurement_id``, non-numeric number, wrong unit of a known quantity.
     """
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such file")
-    try:
-        raw = pd.read_csv(io.StringIO(read_utf8(path)), dtype=str, keep_default_na=False)
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise InputError(f"{path}: cannot read as CSV ({exc})") from exc
-    raw.columns = [c.strip() for c in raw.columns]
+    raw = read_text_csv(path, str(path))
 
     missing = [c for c in REQUIRED_COLUMNS if c not in raw.columns]
     if missing:

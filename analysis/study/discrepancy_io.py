@@ -8,16 +8,14 @@ text of :func:`analysis.stats.discrepancy.analyse`'s result. Reads files, writes
 """
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import pandas as pd
 
 from analysis.errors import InputError
-from analysis.measured import condition_table, load_measured
+from analysis.measured import condition_table, load_measured, read_text_csv
 from analysis.stats.discrepancy import ID, ONEHOT
 from analysis.stats.joining import check_cells, collapse, collapse_pair
-from analysis.tables import read_utf8
 
 __all__ = ["parse_encoding", "read_cells", "read_table", "read_pair", "format_summary"]
 
@@ -71,13 +69,7 @@ def read_cells(path: Path | str, role: str, ignore: tuple[str, ...] = (), quanti
         series = condition_table(load_measured(path), quantity, pair)
         raw = series.astype(object).where(series.notna(), "").astype(str)
     else:
-        if not path.is_file():
-            raise InputError(f"--{role} {path}: no such file")
-        try:
-            raw = pd.read_csv(io.StringIO(read_utf8(path)), dtype=str, keep_default_na=False)
-        except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-            raise InputError(f"--{role} {path}: cannot read as CSV ({exc})") from exc
-        raw.columns = [c.strip() for c in raw.columns]
+        raw = read_text_csv(path, f"--{role} {path}")
         if ID not in raw.columns and {"measurement_id", "quantity"} <= set(raw.columns):
             quantities = ", ".join(dict.fromkeys(raw["quantity"].str.strip()))
             raise InputError(f"--{role} {path}: a measured-data file (measurement_id, quantity, ...); pass "
