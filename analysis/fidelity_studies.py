@@ -19,14 +19,18 @@ import pandas as pd
 from analysis import contract
 from analysis.mdtable import fmt, md_table, num
 
-__all__ = ["Study", "STUDIES", "TOLERANCE_DEG", "REDUCED", "SPRING", "modulus", "choose_profile", "paired_text",
+__all__ = ["Study", "STUDIES", "TOLERANCE_DEG", "MIN_PAIRS", "REDUCED", "SPRING", "FUNNEL_EMPTY", "modulus", "choose_profile", "paired_text",
            "decision_text", "comparison_lines", "RUN_COLUMNS", "COUNT_COLUMNS", "run_rows"]
 
 
 REDUCED = contract.REDUCED_HEAP
 PLA_PER_QUINOA = 2350.0 / 390.0  # Table 1
-SPRING = {"rolling_model": 0, "rolling_fix_period": 1}  # the relative-rotation spring of issue 32's fixed model
+# The relative-rotation spring of the fixed model: every contact capped in every step.
+SPRING = {"rolling_model": 0, "rolling_fix_period": 1}
+# The rest rule these studies ran under: the funnel empty (funnel_left_fraction came after them).
+FUNNEL_EMPTY = {"funnel_left_fraction": 0.0}
 TOLERANCE_DEG = 1.0  # the rule: the default profile's mean paired difference to `paper`, at most
+MIN_PAIRS = 24  # seed pairs per group and point before the rule decides (the old model's comparison had 24)
 
 
 @dataclass(frozen=True)
@@ -52,7 +56,7 @@ STUDIES: dict[str, Study] = {
     "profile": Study("`fast` and `mid` against `paper` (reduced heap), paired by seed",
                      {"fast": {}, "mid": {k: contract.PROFILES["mid"][k] for k in ("young_quinoa", "young_pla")},
                       "paper": modulus(390e6)}, "paper", ("low", "high"), 25, base=REDUCED),
-    # Issue 32: the fixed model (quinoa-quinoa rolling capped at zero normal force, 0.25 T_R) against
+    # The fixed model (quinoa-quinoa rolling capped at zero normal force, 0.25 T_R) against
     # the choices it could make instead; the reference is the study's model.
     # Its rolling settings are spelled out: the study's model has since become EDEM's (rolling_model 2).
     "fixed_model": Study("the fixed model against its alternatives (reduced heap, `fast`): 0.20 T_R, "
@@ -61,14 +65,14 @@ STUDIES: dict[str, Study] = {
                           "own_rotation": {"rolling_model": 2, "rolling_fix_period": 1},
                           "contact_arm": {"rolling_model": 1, "rolling_fix_period": 1},
                           "every_2": SPRING | {"rolling_fix_period": 2}},
-                         "every_step", ("low", "high"), 8, base=REDUCED),
-    # Issue 32, the study's rolling (EDEM's torque, rolling_model 2): its pass every 2nd step with twice
+                         "every_step", ("low", "high"), 8, base=REDUCED | FUNNEL_EMPTY),
+    # The study's rolling (EDEM's torque, rolling_model 2): its pass every 2nd step with twice
     # the torque against every step, and 0.20 against the paper's 0.25 T_R.
     "edem_rolling": Study("EDEM's rolling torque (the study's model) every 2nd step against every step, and "
                           "0.20 T_R against 0.25 (reduced heap, `fast`)",
                           {"every_step": {"rolling_fix_period": 1}, "every_2": {},
                            "dt0.20": {"timestep_fraction": 0.20}},
-                          "every_step", ("low", "high"), 8, base=REDUCED),
+                          "every_step", ("low", "high"), 8, base=REDUCED | FUNNEL_EMPTY),
     "modulus": Study("Young's modulus (reduced heap, 0.20 T_R)",
                      {f"E{int(e / 1e6)}MPa": modulus(e) for e in (2e6, 5e6, 20e6, 100e6, 390e6)},
                      "E390MPa", ("low", "high"), 4,
@@ -93,7 +97,7 @@ STUDIES: dict[str, Study] = {
 
 
 def choose_profile(table: pd.DataFrame, tolerance: float = TOLERANCE_DEG,
-                   cap: int | None = None) -> dict[str, Any]:
+                   min_pairs: int = MIN_PAIRS) -> dict[str, Any]:
     """The study's default profile by the rule below, from :func:`compare`'s table.
 
     Rule: of the ``profile`` study's groups (named after profiles), the cheapest (least
@@ -106,23 +110,20 @@ def choose_profile(table: pd.DataFrame, tolerance: float = TOLERANCE_DEG,
     table
         :func:`compare`'s table.
     tolerance
-        [deg] for the mean difference and for the intervals' half widths.
-    cap
-        Seed pairs at which the comparison stops however wide its intervals (default the
-        ``profile`` study's seeds, 25: what the sequential run does).
+        [deg] for the mean difference (and the half width an interval is called narrow at).
+    min_pairs
+        Seed pairs every group needs at every point before the verdict is final.
 
     Returns
     -------
     dict
         ``profile`` (the choice), ``within`` (True when the choice passed the rule),
-        ``complete`` (the comparison is decisive: every paired interval's half width at
-        most ``tolerance``, or every group at every point at ``cap`` pairs), ``at_cap``
-        (decisive by the cap with an interval still wider), ``differences``
+        ``complete`` (the verdict is final: every group has ``min_pairs`` pairs at every
+        point), ``narrow`` (every paired interval's half width at most ``tolerance``), ``differences``
         (``{group: {point: [diff, ci95]}}`` [deg], points with at least one seed pair;
         ci95 NaN with one).
     """
     study = STUDIES["profile"]
-    cap = study.seeds if cap is None else cap
     sub = table[table["study"] == "profile"]
     others = sub[sub["group"] != study.reference]
     others = others[np.isfinite(others["diff_deg"].astype(float))]  # points without pairs yet
@@ -136,8 +137,8 @@ def choose_profile(table: pd.DataFrame, tolerance: float = TOLERANCE_DEG,
     every_point = bool(diffs) and all(set(d) == set(study.points) for d in diffs.values())
     narrow = every_point and all(ci <= tolerance for d in diffs.values() for _, ci in d.values())
     pairs = others["pairs"] if "pairs" in others else pd.Series(0, index=others.index)
-    at_cap = every_point and not narrow and bool((pairs >= cap).all())
-    return {"profile": choice, "within": bool(passing), "complete": narrow or at_cap, "at_cap": at_cap,
+    complete = every_point and bool((pairs >= min_pairs).all())
+    return {"profile": choice, "within": bool(passing), "complete": complete, "narrow": narrow,
             "differences": diffs}
 
 
@@ -152,17 +153,16 @@ def decision_text(table: pd.DataFrame) -> str:
     if not c["differences"]:
         return "No paired difference to `paper` yet: no profile chosen."
     parts = [f"{paired_text(d, ci)} at the {p} point" for p, (d, ci) in c["differences"].get(c["profile"], {}).items()]
-    head = (f"Study profile by issue 18's rule: **`{c['profile']}`**, "
+    head = ('Study profile by the profile rule (docs/model.md "Profiles"): ' + f"**`{c['profile']}`**, "
             + ("its mean paired difference to `paper` within ±1° at every point" if c["within"] else
                "though no profile but `paper` is within ±1° at every point: its bias must be stated")
             + (f" ({'; '.join(parts)}; 95 % intervals)." if parts else "."))
-    if c["at_cap"]:
-        head += (f" Decided at the cap of {STUDIES['profile'].seeds} seed pairs, with an interval still "
-                 "wider than ±1°.")
-    elif not c["complete"]:
-        head += (" **Not decisive yet**: an interval is wider than ±1° or a point lacks pairs "
-                 "(`--target-ci 1` adds seed pairs until none is, up to "
-                 f"{STUDIES['profile'].seeds}).")
+    if not c["complete"]:
+        head += (f" **Not decisive yet**: a group has fewer than {MIN_PAIRS} seed pairs at a point "
+                 f"(the comparison runs {STUDIES['profile'].seeds} seeds a point; `--seeds` more if failed "
+                 "runs leave it short).")
+    elif not c["narrow"]:
+        head += " An interval is wider than ±1°: the bias it allows is stated beside the mean."
     return head
 
 
@@ -206,7 +206,10 @@ def comparison_lines(study: str, sub: pd.DataFrame, heading: str) -> list[str]:
     if "pairs" in sub:  # tables made before pairs were counted lack it
         tab.insert(tab.columns.get_loc("runs") + 1, "pairs", [fmt(v, ".0f") for v in sub["pairs"]])
     title = f"`{study}`: {doc}" if doc else f"`{study}`"
-    return [f"{heading} {title}", "", md_table(tab), "", _largest_difference(sub, reference)]
+    lines = [f"{heading} {title}", "", md_table(tab), ""]
+    if sub["group"].nunique() > 1:  # a study of one group (the calibrated point) has nothing to pair
+        lines.append(_largest_difference(sub, reference))
+    return lines
 
 
 def _largest_difference(sub: pd.DataFrame, reference: str | None) -> str:

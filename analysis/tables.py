@@ -181,6 +181,26 @@ def parse_assignments(text: str, option: str) -> dict[str, float]:
     return out
 
 
+def parse_settings(items: Iterable[str], option: str) -> dict[str, Any]:
+    """Parse ``KEY=VALUE`` items (e.g. ``max_time_s=20``): a JSON number as a number, any other value as its text.
+
+    Which keys and values are allowed is for the caller to check (e.g.
+    :class:`analysis.study.config.RunOptions`), so a value that is not a number stays text
+    for its message.
+    """
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise InputError(f"{option}: {item!r} is not KEY=VALUE (e.g. max_time_s=20)")
+        try:
+            value = json.loads(text)
+        except json.JSONDecodeError:
+            value = text
+        out[key.strip()] = value if isinstance(value, (int, float)) and not isinstance(value, bool) else text
+    return out
+
+
 def read_factors(path: str | Path = FACTORS_CSV) -> pd.DataFrame:
     """The factors table (``doe_tables/factors.csv``), validated.
 

@@ -3,11 +3,11 @@
 Usage::
 
     nice -n 19 .venv/bin/python benchmarks/bench_settled_bed.py --grains 300 --steps 500 --repeats 3
-    .venv/bin/python benchmarks/bench_settled_bed.py   # the issue's case: 3,000 grains, 2,000 steps
+    .venv/bin/python benchmarks/bench_settled_bed.py   # the planned case: 3,000 grains, 2,000 steps
 
-The case of the speed issue: a bed of clumps at rest in a 50 mm cylinder, E = 20 MPa
-(quinoa) / 120 MPa (PLA), Hertz-Mindlin with rolling resistance, dt = 3.93 us (which
-is 0.20 T_R at 20 MPa), one thread per code.
+The planned case (docs/speed.md "YADE against LIGGGHTS, per step"): a bed of clumps at
+rest in a 50 mm cylinder, E = 20 MPa (quinoa) / 120 MPa (PLA), Hertz-Mindlin with rolling
+resistance, dt = 3.93 us (which is 0.20 T_R at 20 MPa), one thread per code.
 
 YADE (``yade_scripts/settled_bed.py``, run in Debian's python3, module form: no network
 port) builds the bed with the study's own model: ``quinoa.Model(p)`` with
@@ -50,7 +50,7 @@ the current directory.
 
 Prints a table (or ``--json``) per code: grains, steps timed, median steps/s, wall per
 step, the same on CPU time, and the YADE/LIGGGHTS per-step ratios (> 1: YADE is
-slower).  Wall time is the issue's measure; on a loaded machine (check ``uptime``)
+slower).  Wall time is what a run costs; on a loaded machine (check ``uptime``)
 only the CPU-time figures mean something, and even they are inflated by shared
 caches and cores.  Writes
 ``results/bench_settled_bed/settled_bed_<grains>.json`` (``--out``) with the command
@@ -562,7 +562,7 @@ def main(argv: list[str] | None = None) -> int:
     cache = None if a.no_cache else a.cache.resolve()
     out_dir = None if str(a.out) == "-" else a.out.resolve()
     report: dict[str, Any] = {
-        "benchmark": "settled bed (issue 6)", "command": [sys.executable, *sys.argv],
+        "benchmark": "settled bed (YADE against LIGGGHTS)", "command": [sys.executable, *sys.argv],
         "utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "git_commit": git_commit(),
         "machine": machine(), "case": asdict(case), "workdir": str(workdir), "codes": [],
     }

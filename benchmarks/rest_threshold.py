@@ -1,4 +1,4 @@
-"""The rest threshold chosen from the committed full-size traces (issue 32, "Rest").
+"""The rest threshold chosen from the committed full-size traces (the stop rule: docs/model.md "Generation and stop").
 
 Usage::
 
@@ -20,6 +20,12 @@ summarised beside, not judged.
 Writes ``results/rest_threshold/rest_threshold.csv`` (one row per full-size trace with
 readings and candidate: the columns of ``rest_stop`` plus ``run``, ``profile``,
 ``meets``) and ``rest_threshold.md`` (the command, the choice, the evidence).
+
+Writes ``results/rest_threshold/funnel_left.md`` too: the rule with ``funnel_left_fraction``
+0.01 replayed on every finished run under ``results/edem_rolling`` (run while rest waited for
+an empty funnel), at the run's own threshold and window; the runs it would have stopped more
+than 0.1 s of simulated time earlier, with the grains then left in the funnel, the apex
+reading (Eq. 1) at that stop minus the run's final one, and the wall time it saves.
 """
 from __future__ import annotations
 
@@ -32,6 +38,7 @@ from typing import Any
 import pandas as pd
 
 from analysis.fileio import write_if_changed
+from analysis.mdtable import md_table
 from analysis.paths import RESULTS, ROOT
 from analysis.stats import rest
 
@@ -41,6 +48,10 @@ OUT = RESULTS / "rest_threshold"
 COMMAND = ".venv/bin/python benchmarks/rest_threshold.py"
 REDUCED = RESULTS / "profile_check_old_model"
 FULL_SIZE = {"chassis_diameter": 0.05, "n_grains": 7000}
+# The funnel rule's evidence: runs made while rest waited for an empty funnel, replayed at 1 %.
+FUNNEL_RUNS = RESULTS / "edem_rolling"
+FUNNEL_FRACTION = 0.01
+HELD_S = 0.1  # simulated time [s] a lodged grain must hold a run to be listed
 
 
 def _rel(p: Path) -> str:
@@ -91,7 +102,8 @@ def model_of(res: dict[str, Any]) -> str:
 def _kw(res: dict[str, Any]) -> dict[str, Any]:
     fin = {k: res.get(k) for k in rest.READINGS}
     return {"final": fin, "end": (res["simulated_time_s"], res["wall_time_s"]),
-            "run_threshold": res["params"]["ke_threshold"] if res.get("stop_reason") == "rest" else None}
+            "run_threshold": res["params"]["ke_threshold"] if res.get("stop_reason") == "rest" else None,
+            "funnel_left": res["params"].get("funnel_left_fraction", 0.0)}  # 0 before the setting existed
 
 
 def analyse(root: Path = RESULTS, candidates: tuple[float, ...] = CANDIDATES) -> dict[str, Any]:
@@ -112,7 +124,8 @@ def analyse(root: Path = RESULTS, candidates: tuple[float, ...] = CANDIDATES) ->
     choice = rest.choose_threshold(
         {r["name"]: r["trace"] for r in judged}, candidates, window, apex_tol=APEX_TOL, flank_tol=FLANK_TOL,
         finals={n: k["final"] for n, k in kws.items()}, ends={n: k["end"] for n, k in kws.items()},
-        run_thresholds={n: k["run_threshold"] for n, k in kws.items() if k["run_threshold"] is not None})
+        run_thresholds={n: k["run_threshold"] for n, k in kws.items() if k["run_threshold"] is not None},
+        funnel_lefts={n: k["funnel_left"] for n, k in kws.items()})
     table = choice.table.rename(columns={"trace": "run"})
     table.insert(1, "profile", table["run"].map({r["name"]: r.get("profile") for r in judged}))
     extra = []
@@ -120,7 +133,7 @@ def analyse(root: Path = RESULTS, candidates: tuple[float, ...] = CANDIDATES) ->
         k = _kw(r)
         for thr in sorted(candidates, reverse=True):
             s = rest.rest_stop(r["trace"], thr, window, final_t_s=k["end"][0], final_wall_s=k["end"][1],
-                               run_threshold=k["run_threshold"])
+                               run_threshold=k["run_threshold"], funnel_left=k["funnel_left"])
             extra.append({"run": r["name"], "threshold": thr, "stop_at": s["stop_at"],
                           "wall_saved_s": s["wall_saved_s"], "wall_saved_frac": s["wall_saved_frac"]})
     reduced = _reduced(root, choice.threshold, window)
@@ -140,7 +153,7 @@ def _reduced(root: Path, threshold: float | None, window: float) -> pd.DataFrame
             continue
         k = _kw(r)
         s = rest.rest_stop(tr, threshold, window, final=k["final"], final_t_s=k["end"][0], final_wall_s=k["end"][1],
-                           run_threshold=k["run_threshold"])
+                           run_threshold=k["run_threshold"], funnel_left=k["funnel_left"])
         rel = r["folder"].relative_to(base).parts
         rows.append({"group": "/".join(rel[:-1]) + "/" + rel[-1].split("_")[0], "stopped": s["stopped"],
                      "apex_signed": s[rest.APEX + "_dev"],
@@ -166,22 +179,23 @@ def render(a: dict[str, Any]) -> str:
     thr = "none" if ch.threshold is None else f"{ch.threshold:g}"
     own = ", ".join(f"{x:g}" for x in sorted({r["params"]["ke_threshold"] for r in a["judged"]}))
     L = [f"<!-- made by: {COMMAND} -->", "# Rest threshold from the full-size traces", "",
-         f"Command: `{COMMAND}` (module `analysis/stats/rest.py`; issue 32, \"Rest\").", "",
+         f"Command: `{COMMAND}` (module `analysis/stats/rest.py`; docs/model.md \"Generation and stop\").", "",
          f"**Chosen `ke_threshold` = {thr}** (kinetic energy per grain / (m g L)), rest window "
          f"{a['window']:g} s: the largest candidate whose stop keeps the apex reading (Eq. 1) within "
          f"{ch.apex_tol:g}° and the flank fit within {ch.flank_tol:g}° of the run's final readings on every "
          f"full-size trace with readings. Candidates: {', '.join(f'{c:g}' for c in a['candidates'])}.", "",
          "Rule replayed on each trace (`rest_stop`): rows where feeding has stopped (readings logged, "
-         "generated count no longer rising) and the funnel is empty (`in_funnel == 0`) count when "
+         "generated count no longer rising) and the funnel is empty but for the run's `funnel_left_fraction` of "
+         "the grains fed (`in_funnel` at most that; 0 for the runs judged here, made before the setting) count when "
          "`ke_norm` < threshold; the stop is the first counting row 0.05 s or more after the start of an "
          "unbroken run of counting rows. The trace has a row every 0.02 s and the run checks every "
          "0.005 s, so the real stop lies between the replayed stop row and the row before: both are "
          "judged (columns \"at stop\" and \"row before\"). Final readings and wall time: the run's "
          f"`result.json` (the runs stopped at {own}). A threshold at the run's own whose stop falls between the "
          "trace's last row and the run's end is marked \"run end\" (deviation 0 by definition).", "",
-         "The judged traces ran the model before issue 32's quinoa–quinoa rolling fix and at the 20 % time "
-         "step; the full-size proof runs of issue 32 (section 4) are to confirm the threshold on the fixed "
-         "model.", "",
+         "The judged traces ran the capped rolling spring (before the quinoa–quinoa rolling fix and EDEM's "
+         "torque) at the 20 % time step; the full-size proof runs at the paper's point under the study's "
+         "model are to confirm the threshold.", "",
          "## Full-size traces judged", ""]
     for r in a["judged"]:
         L.append(f"- `{r['name']}`: {model_of(r)}; final apex {r[rest.APEX]:.4f}°, flank "
@@ -245,18 +259,61 @@ def csv_table(a: dict[str, Any]) -> pd.DataFrame:
     return a["table"][CSV_COLUMNS]
 
 
+def funnel_held(root: Path = FUNNEL_RUNS, fraction: float = FUNNEL_FRACTION) -> tuple[pd.DataFrame, int]:
+    """Runs the funnel held, and how many runs were replayed.
+
+    Returns
+    -------
+    (pandas.DataFrame, int)
+        One row per held run: ``run``, ``end_s`` and ``stop_s`` [s] (simulated: the run's
+        end, the replayed stop), ``held_s`` [s], ``left`` (grains above the outlet at that
+        stop), ``apex_dev_deg`` [deg] (apex at that stop minus final), ``wall_saved_pct``
+        [%]; and the number of runs replayed.
+    """
+    rows, runs = [], finished_runs(root)
+    for r in runs:
+        tr, p = load_trace(r), r["params"]
+        s = rest.rest_stop(tr, p["ke_threshold"], p["rest_window_s"], final={k: r.get(k) for k in rest.READINGS},
+                           final_t_s=r["simulated_time_s"], final_wall_s=r["wall_time_s"], funnel_left=fraction)
+        if not s["stopped"] or s["sim_saved_s"] <= HELD_S:
+            continue
+        at = tr[tr["t_s"] <= s["stop_t_s"] + 1e-9].iloc[-1]
+        rows.append({"run": r["folder"].relative_to(root).as_posix(), "end_s": s["final_t_s"], "stop_s": s["stop_t_s"],
+                     "held_s": s["sim_saved_s"], "left": int(at["in_funnel"]),
+                     "apex_dev_deg": s[rest.APEX + "_dev"], "wall_saved_pct": 100.0 * s["wall_saved_frac"]})
+    return pd.DataFrame(rows), len(runs)
+
+
+def funnel_markdown(table: pd.DataFrame, replayed: int) -> str:
+    """The page: command, what was replayed, the held runs."""
+    head = (f"# Grains lodged in the funnel\n\nWritten by `{COMMAND}`. The rest rule with `funnel_left_fraction` "
+            f"{FUNNEL_FRACTION} replayed on the traces of the {replayed} finished runs under `results/edem_rolling` "
+            "(run while the rule waited for an empty funnel; rows every 0.02 s, the run's own threshold and "
+            f"window). Runs it would have stopped more than {HELD_S} s earlier:\n")
+    if table.empty:
+        return head + "\nNone.\n"
+    shown = pd.DataFrame({
+        "run": table["run"], "end [s]": table["end_s"].map("{:.2f}".format),
+        "stop [s]": table["stop_s"].map("{:.2f}".format), "held [s]": table["held_s"].map("{:.2f}".format),
+        "grains left in the funnel": table["left"].astype(str),
+        "apex at the stop − final [°]": table["apex_dev_deg"].map("{:+.2f}".format),
+        "wall saved [%]": table["wall_saved_pct"].map("{:.0f}".format)})
+    return head + "\n" + md_table(shown) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--print", action="store_true", help="print the Markdown, write nothing")
     args = ap.parse_args(argv)
     a = analyse()
-    md = render(a)
+    md, funnel = render(a), funnel_markdown(*funnel_held())
     if args.print:
-        sys.stdout.write(md)
+        sys.stdout.write(md + "\n" + funnel)
         return 0
     write_if_changed(OUT / "rest_threshold.md", md)
+    write_if_changed(OUT / "funnel_left.md", funnel)
     write_if_changed(OUT / "rest_threshold.csv", csv_table(a).to_csv(index=False, float_format="%.10g"))
-    print(f"chosen ke_threshold: {a['choice'].threshold}; wrote {_rel(OUT)}/rest_threshold.md and .csv")
+    print(f"chosen ke_threshold: {a['choice'].threshold}; wrote {_rel(OUT)}/rest_threshold.md, .csv and funnel_left.md")
     return 0
 
 

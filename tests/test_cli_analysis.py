@@ -47,6 +47,13 @@ def test_screen_json_contract():
     assert r["effects"]["E"]["effect"] == pytest.approx(10.79, abs=0.005)
 
 
+def test_screen_refuses_a_response_the_design_explains_exactly():
+    """A factor column as the response leaves no error to test against: exit 2 naming the flag, no traceback."""
+    p = cli("screen", str(T3), "--response", "A")
+    assert p.returncode == 2 and "Traceback" not in p.stderr
+    assert p.stderr.startswith("error: --response: the dummy columns and centre points show no error"), p.stderr
+
+
 def test_rsm_json_contract():
     p = cli("rsm", str(T6), "--response", "angle_deg", "--factors", "E,F,G", "--target", "28.14", "--json")
     assert p.returncode == 0, p.stderr

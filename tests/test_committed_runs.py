@@ -86,8 +86,8 @@ def test_the_driver_skips_a_committed_run_folder_as_complete(tmp_path: Path, mon
 
 
 @pytest.mark.parametrize("stage", ["model_error/measured", "fidelity/timestep/dt0.20"])
-def test_runs_of_the_rolling_model_before_issue_18_are_not_taken_for_todays(stage: str, tmp_path: Path,
-                                                                             monkeypatch) -> None:
+def test_runs_of_the_first_rolling_model_are_not_taken_for_todays(stage: str, tmp_path: Path,
+                                                                   monkeypatch) -> None:
     # Their params echo the old rolling settings (rolling_stiffness_factor, rolling_young_*): today
     # the same design row is another model, so it is not skipped as finished (here nothing can run,
     # so every row fails and the old folders are kept aside, never overwritten).

@@ -254,10 +254,8 @@ CODE_FILES = sorted(p for d in ("yade_scripts", "analysis", "tests", "benchmarks
 # Stale pointers in files that may not change now, each with the reason. quinoa.py, repose.py,
 # compact.py and heapmeasure.py are hashed into every run's physics fingerprint
 # (yade_scripts/runfiles.py PHYSICS_FILES): an edit, a comment included, stops runs in flight
-# from resuming. Fix these once the full-size study's last run has ended.
-FROZEN_STALE = {
-    ("yade_scripts/quinoa.py", "README.md", "Speed"): "docs/speed.md now; file in the physics fingerprint",
-}
+# from resuming: list a pointer a doc change leaves stale there, and fix it once the study's last run has ended.
+FROZEN_STALE: dict[tuple[str, str, str], str] = {}
 
 
 def section_pointers(text: str) -> list[tuple[str, str]]:

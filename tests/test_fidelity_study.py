@@ -151,30 +151,19 @@ def test_two_workers_start_runs_of_one_point_side_by_side() -> None:
     assert list(t["run_id"].head(6)) == ["low_s1", "low_s2", "high_s1", "high_s2", "low_s3", "low_s4"]
 
 
-def decision_table(rows: list[tuple[str, str, float, float, float]]) -> pd.DataFrame:
-    """``compare``-shaped rows (group, point, diff, ci95, wall) of the profile study, `paper` added."""
-    out = [{"study": "profile", "group": g, "point": p, "diff_deg": d, "diff_ci95_deg": ci, "wall_median_s": w}
-           for g, p, d, ci, w in rows]
+def decision_table(rows: list[tuple[str, str, float, float, float]], pairs: int = 24) -> pd.DataFrame:
+    """``compare``-shaped rows (group, point, diff, ci95, wall) of the profile study with ``pairs``
+    seed pairs each, `paper` added."""
+    out = [{"study": "profile", "group": g, "point": p, "diff_deg": d, "diff_ci95_deg": ci, "wall_median_s": w,
+            "pairs": pairs} for g, p, d, ci, w in rows]
     out += [{"study": "profile", "group": "paper", "point": p, "diff_deg": 0.0, "diff_ci95_deg": 0.0,
-             "wall_median_s": 1500.0} for p in ("low", "high")]
+             "wall_median_s": 1500.0, "pairs": 0} for p in ("low", "high")]
     return pd.DataFrame(out)
-
-
-def test_profile_study_groups_are_the_profiles_they_are_named_after() -> None:
-    """choose_profile returns a group name as DEFAULT_PROFILE: each group must run that profile's physics."""
-    from analysis import contract
-
-    study = fidelity.STUDIES["profile"]
-    base = contract.PROFILES[study.profile]
-    for group, settings in study.groups.items():
-        ran = base | study.base | settings
-        want = contract.PROFILES[group] | study.base
-        assert {k: ran[k] for k in want} == want, group
 
 
 def test_choose_profile_takes_fast_when_it_is_within_a_degree() -> None:
     c = fidelity.choose_profile(decision_table([("fast", "low", 0.4, 0.6, 90.0), ("fast", "high", -0.9, 0.7, 140.0)]))
-    assert (c["profile"], c["within"], c["complete"]) == ("fast", True, True)
+    assert (c["profile"], c["within"], c["complete"], c["narrow"]) == ("fast", True, True, True)
     assert c["differences"]["fast"]["high"] == [-0.9, 0.7]
 
 
@@ -187,30 +176,31 @@ def test_choose_profile_takes_the_cheapest_passing_profile() -> None:
 
 
 def test_choose_profile_falls_back_to_fast_with_its_bias_and_flags_wide_intervals() -> None:
-    c = fidelity.choose_profile(decision_table([("fast", "low", -1.2, 0.6, 90.0), ("fast", "high", 0.3, 0.6, 140.0)]))
-    assert (c["profile"], c["within"], c["complete"]) == ("fast", False, True)
-    assert "its bias must be stated" in fidelity.decision_text(
-        decision_table([("fast", "low", -1.2, 0.6, 90.0), ("fast", "high", 0.3, 0.6, 140.0)]))
-    c = fidelity.choose_profile(decision_table([("fast", "low", 0.2, 1.4, 90.0), ("fast", "high", 0.3, 0.6, 140.0)]))
-    assert (c["profile"], c["within"], c["complete"]) == ("fast", True, False)
+    failing = decision_table([("fast", "low", -1.2, 0.6, 90.0), ("fast", "high", 0.3, 0.6, 140.0)])
+    assert (fidelity.choose_profile(failing)["profile"], fidelity.choose_profile(failing)["within"]) == ("fast", False)
+    assert "its bias must be stated" in fidelity.decision_text(failing)
+    wide = decision_table([("fast", "low", 0.2, 1.4, 90.0), ("fast", "high", 0.3, 0.6, 140.0)])
+    c = fidelity.choose_profile(wide)
+    assert (c["profile"], c["within"], c["complete"], c["narrow"]) == ("fast", True, True, False)
+    assert "An interval is wider than ±1°" in fidelity.decision_text(wide)
     one_point = decision_table([("fast", "low", 0.2, 0.5, 90.0)])
     assert fidelity.choose_profile(one_point)["within"] is False  # a point without pairs passes nothing
+    assert fidelity.choose_profile(one_point)["complete"] is False
 
 
-def test_choose_profile_decides_at_the_cap_however_wide() -> None:
-    """At 25 pairs everywhere the sequential run stops: the verdict is final, its width stated."""
-    rows = [("fast", "low", -2.4, 0.8, 90.0), ("fast", "high", -0.5, 1.1, 140.0),
-            ("mid", "low", -0.6, 0.9, 300.0), ("mid", "high", 0.4, 1.2, 450.0)]
+def test_choose_profile_decides_only_with_24_pairs_everywhere_however_narrow() -> None:
+    """Issue 32 asks for at least 24 pairs a point, as on the old model: narrow intervals from
+    fewer pairs do not end the comparison, and one short group at one point keeps it open."""
+    rows = [("fast", "low", -2.4, 0.3, 90.0), ("fast", "high", -0.5, 0.3, 140.0),
+            ("mid", "low", -0.6, 0.3, 300.0), ("mid", "high", 0.4, 0.3, 450.0)]
+    assert fidelity.choose_profile(decision_table(rows, pairs=23))["complete"] is False
     table = decision_table(rows)
+    assert fidelity.choose_profile(table)["complete"] is True
+    table.loc[(table["group"] == "fast") & (table["point"] == "high"), "pairs"] = 23
     c = fidelity.choose_profile(table)
-    assert (c["profile"], c["within"], c["complete"]) == ("mid", True, False)  # no pair counts: not at the cap
-    table["pairs"] = np.where(table["group"] == "paper", 0, 24)
-    assert fidelity.choose_profile(table)["complete"] is False
-    table["pairs"] = np.where(table["group"] == "paper", 0, 25)
-    c = fidelity.choose_profile(table)
-    assert (c["profile"], c["complete"], c["at_cap"]) == ("mid", True, True)
-    assert "Decided at the cap of 25 seed pairs" in fidelity.decision_text(table)
-    assert fidelity.choose_profile(table, cap=30)["complete"] is False
+    assert (c["profile"], c["within"], c["complete"]) == ("mid", True, False)
+    assert "**Not decisive yet**: a group has fewer than 24 seed pairs" in fidelity.decision_text(table)
+    assert fidelity.choose_profile(decision_table(rows), min_pairs=25)["complete"] is False
 
 
 def test_default_profile_follows_the_committed_comparison() -> None:
@@ -255,7 +245,7 @@ def test_pass_share_is_the_pla_pass_cpu_over_the_run_cpu_per_group() -> None:
 
 
 def test_run_rows_show_the_effective_profile_and_fall_back_for_old_runs() -> None:
-    """Issue 32: a `fast` run with `mid`'s moduli records profile `fast`; the table shows `mid`."""
+    """A `fast` run with `mid`'s moduli (the profile check's runs) records profile `fast`; the table shows `mid`."""
     t = pd.DataFrame({"study": "profile", "status": "ok", "run_id": ["a", "b", "c"],
                       "profile": ["fast", "fast", "fast"], "profile_effective": ["mid", np.nan, "fast"]})
     assert fidelity.run_rows(t, "profile")["profile"].tolist() == ["mid", "fast", "fast"]

@@ -189,7 +189,7 @@ def test_no_reduced_runs_no_reduced_key(tmp_path: Path) -> None:
 
 
 def test_unknown_heap_is_refused(tmp_path: Path) -> None:
-    with pytest.raises(InputError, match="--heap: 'half'; allowed: full, reduced"):
+    with pytest.raises(InputError, match="`heap`: 'half'; allowed: full, reduced"):
         M.variant_folder(tmp_path, "measured", "half")
 
 

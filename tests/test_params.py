@@ -98,7 +98,7 @@ def test_grain_spheres_outside_the_allowed_values_is_named(n, fragment: str) -> 
 
 
 def test_effective_profile_names_the_physics_a_run_had() -> None:
-    """A `fast` run with `mid`'s moduli is `mid` (issue 32: the profile check's runs); an odd one is custom."""
+    """A `fast` run with `mid`'s moduli is `mid` (the profile check's runs); an odd one is custom."""
     mid = {k: P.PROFILES["mid"][k] for k in ("young_quinoa", "young_pla")}
     run = P.resolve(dict(MIDDLE, profile="fast", **mid, **P.REDUCED_HEAP, seed=7, max_time_s=3.0))
     assert P.effective_profile(run) == "mid"

@@ -59,5 +59,5 @@ def test_generated_matrix_stays_available_and_differs(factors: pd.DataFrame) -> 
     assert not np.array_equal(gen[COLUMNS].to_numpy(), paper[COLUMNS].to_numpy())
     with pytest.raises(InputError, match="Table 3 has the columns"):
         designs.plackett_burman(factors, symbols=list("EFG"), dummies=["J"])
-    with pytest.raises(InputError, match="--matrix"):
+    with pytest.raises(InputError, match="`matrix`"):
         designs.plackett_burman(factors, matrix="other")

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from analysis import provenance as P
 from analysis.report.provenance import NOT_RECORDED, provenance_section, run_commits
+from analysis.study.config import PbConfig, RunOptions
 
 
 def test_provenance_names_this_checkout_and_says_unknown_without_git(tmp_path: Path, monkeypatch) -> None:
@@ -87,9 +88,8 @@ def test_a_stage_records_the_commit_that_ran_it(tmp_path: Path, monkeypatch) -> 
 
     monkeypatch.setattr(common.driver, "run_design", lambda *a, **k: Result())
     monkeypatch.setattr(common.driver, "summary", lambda *a, **k: "")
-    args = type("Args", (), {"results": tmp_path, "base_seed": 1, "profile": "tiny", "workers": None,
-                             "timeout": None, "scheduler": None, "set": [], "threads": 1})()
-    common.run_stage_design("pb", __import__("pandas").DataFrame({"run_id": ["pb_01"]}), args)
+    config = PbConfig(results=tmp_path, base_seed=1, run=RunOptions(profile="tiny"))
+    common.run_stage_design("pb", __import__("pandas").DataFrame({"run_id": ["pb_01"]}), config)
     assert written["stage.json"]["provenance"] == {"commit": "d" * 40, "dirty": False}
 
 

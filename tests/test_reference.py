@@ -2,7 +2,7 @@
 
 Each number the code once copied is written here once more with its source in the paper
 (seed text, "000_4016977fcf42ea72.txt"), so that reading it from the table is checked
-against what the code used before (issue 33, joint 3).
+against what the code used before the tables replaced its copies.
 """
 from __future__ import annotations
 

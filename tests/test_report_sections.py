@@ -397,13 +397,17 @@ def test_study_profile_verdict_and_default(tmp_path: Path) -> None:
             ("profile", "high", "paper", 12, 37.2, 1.3, 27.0, 2100.0, 0.0, 0.0, 0.0, 0.0),
             ("profile", "high", "fast", 12, 36.5, 1.2, 26.6, 140.0, -0.7, 0.8, -0.3, float("nan"))]
     (tmp_path / "profile_check").mkdir()
-    pd.DataFrame(rows, columns=[*FIDELITY_COLUMNS, "diff_top5_deg", "diff_top5_ci95_deg"]).to_csv(
-        tmp_path / "profile_check" / "fidelity.csv", index=False)
+    table = pd.DataFrame(rows, columns=[*FIDELITY_COLUMNS, "diff_top5_deg", "diff_top5_ci95_deg"])
+    table.to_csv(tmp_path / "profile_check" / "fidelity.csv", index=False)
     text = "\n".join(report.speed_section(tmp_path))
     assert "| high | fast | 12 | – | 36.50 | 1.20 | -0.70 | 0.80 | 140 | -0.30 |" in text  # one pair: no ±
     assert "| low | fast | 12 | – | 21.40 | 1.20 | +0.40 | 0.60 | 90 | +0.10 ± 0.50 |" in text
-    assert "Study profile by issue 18's rule: **`fast`**" in text
+    assert 'Study profile by the profile rule (docs/model.md "Profiles"): **`fast`**' in text
     assert "+0.40 ± 0.60° at the low point; -0.70 ± 0.80° at the high point" in text
+    assert f"`DEFAULT_PROFILE` stays `{contract.DEFAULT_PROFILE}` until the comparison is decisive" in text
+    table["pairs"] = 24  # decisive: every group's pairs at every point
+    table.to_csv(tmp_path / "profile_check" / "fidelity.csv", index=False)
+    text = "\n".join(report.speed_section(tmp_path))
     assert f"`DEFAULT_PROFILE` is `{contract.DEFAULT_PROFILE}`" in text
     assert ("as the rule says" in text) == (contract.DEFAULT_PROFILE == "fast")
 

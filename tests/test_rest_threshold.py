@@ -1,4 +1,4 @@
-"""The rest threshold (``analysis.stats.rest``, ``benchmarks/rest_threshold.py``; issue 32, "Rest").
+"""The rest threshold (``analysis.stats.rest``, ``benchmarks/rest_threshold.py``; docs/model.md "Generation and stop").
 
 Synthetic traces where the answer is known by construction: rows every 0.02 s as a run
 logs them, a kinetic energy that falls by a known factor per row, readings planted off
@@ -123,6 +123,20 @@ def test_no_rest_while_feeding_or_the_funnel_holds_grains() -> None:
     assert not rest.rest_stop(busy, 1e-3, WINDOW)["stopped"]
     rising = tr.assign(generated=np.arange(40) * 10)  # never done feeding
     assert not rest.rest_stop(rising, 1e-3, WINDOW)["stopped"]
+
+
+def test_grains_lodged_in_the_funnel_hold_rest_only_above_the_allowed_fraction() -> None:
+    """The run's funnel_left_fraction: 50 of 5,000 grains (1 %) left resting in the funnel do
+    not hold the heap's rest; 51 are a jam and do; 0 is the rule before the setting."""
+    tr = trace(ke=np.full(40, 1e-6))
+    lodged = tr.assign(in_funnel=50)
+    assert not rest.rest_stop(lodged, 1e-3, WINDOW)["stopped"]
+    s = rest.rest_stop(lodged, 1e-3, WINDOW, funnel_left=0.01)
+    fed = tr.index[tr["generated"] >= 5000][0]
+    assert s["stopped"] and s["rest_since_s"] == pytest.approx(tr["t_s"][fed])  # at the end of feeding
+    assert not rest.rest_stop(lodged.assign(in_funnel=51), 1e-3, WINDOW, funnel_left=0.01)["stopped"]
+    with pytest.raises(InputError, match="`funnel_left` 1.5: must be in"):
+        rest.settling(tr, 1.5)
 
 
 def test_a_dip_shorter_than_the_window_does_not_stop() -> None:

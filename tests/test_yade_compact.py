@@ -1,6 +1,6 @@
 """The compact run state (yade_scripts/compact.py, ``state.npz``): a run continues from it alone (real YADE).
 
-What git holds of an in-flight run is its compact state (issue 32, section 1); these checks
+What git holds of an in-flight run is its compact state (docs/speed.md); these checks
 show on tiny heaps that a run continues from it as from YADE's own checkpoint.  Driver of
 the first check: yade_scripts/compact_checks.py.  About 2 minutes of one core.
 """
@@ -27,7 +27,7 @@ FLOW = TINY | {"n_grains": 300}
 # bit-exact against the run that was never stopped (the collider is rebuilt and meets new
 # contacts in another order; the heap's dynamics amplify the rounding), so the two are in
 # effect independent heaps.  Seeds 3-8 of TINY gave 21.91, 21.92, 18.94, 20.75, 18.00,
-# 20.08 deg (sd 1.6 deg; issue 32, measured with repose.py on this code): two independent heaps
+# 20.08 deg (sd 1.6 deg; measured with repose.py on this code): two independent heaps
 # differ by less than 7 deg but with odds of about 1 in 500 (3.1 sd of a difference).
 ANGLE_TOL_DEG = 7.0
 

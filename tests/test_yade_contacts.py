@@ -88,7 +88,7 @@ def test_spin_decays_at_the_constant_torque_rate(model: int, profile: str, body:
     # constant mu_r R F_n (EDEM's from the start, the spring's once it has yielded):
     # d(omega)/dt = mu_r R F_n / I.  The clump stands on one member and turns by
     # ~omega^2 / (2 a) = 5 mrad, so the lever of its weight stays below 1 % of the rolling
-    # moment; 5 % is the bound.
+    # moment; the check's bound is 5 %.
     res = check("spin", "--body", body, "--omega", str(omega), profile=profile, rolling_model=model)
     assert res["points"] >= 20, res
     assert res["deceleration"] == pytest.approx(res["theory_deceleration"], rel=0.05), res

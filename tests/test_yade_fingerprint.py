@@ -60,6 +60,7 @@ def test_resume_under_another_model_is_refused_unless_allowed(tmp_path: Path) ->
     """
     code = tmp_path / "yade_scripts"
     shutil.copytree(YADE_SCRIPTS, code, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(YADE_SCRIPTS.parent / "doe_tables", tmp_path / "doe_tables")  # the measured grain size
     params = write_params(tmp_path / "in.json", **TINY)
     out = tmp_path / "run"
     cmd = [str(YADE_PYTHON), str(code / "repose.py"), str(params), str(out)]

@@ -16,7 +16,7 @@ from tests.yaderun import MIDDLE, listening_sockets, run_script, write_params
 
 CONTRACT_KEYS = {"status", "stop_reason", "profile", "angle_height_deg", "angle_profile_deg",
                  "angle_top5_deg", "heap_height_mm", "heap_height_top5_mm", "angle_definitions",
-                 "grains_generated", "grains_on_chassis", "grains_removed",
+                 "grains_generated", "grains_on_chassis", "grains_in_funnel", "grains_removed",
                  "simulated_time_s", "steps", "time_step_s", "wall_time_s", "peak_memory_mb",
                  "seed", "yade_version", "provenance", "params"}
 # A smaller `tiny` heap for these checks (the physics is tested in test_yade_contacts.py).
@@ -47,6 +47,9 @@ def test_tiny_heap_writes_the_contract(tiny_run: Path, tmp_path: Path) -> None:
     res = json.loads((tiny_run / "result.json").read_text())
     assert CONTRACT_KEYS <= set(res)
     assert res["status"] == "ok" and res["stop_reason"] == "rest"
+    # Every grain fed is on the chassis, in the funnel (at most the allowed share) or removed.
+    assert res["grains_on_chassis"] + res["grains_in_funnel"] + res["grains_removed"] == res["grains_generated"]
+    assert res["grains_in_funnel"] <= res["params"]["funnel_left_fraction"] * res["grains_generated"]
     # Eq. 1 recomputed from heap.csv by hand: l = the highest grain top whose centre lies
     # within max(0.1 R, 1.5 L) of the axis (the heap is at rest: every grain is resting).
     rows = [list(map(float, r.split(",")[1:])) for r in (tiny_run / "heap.csv").read_text().splitlines()[1:]]

@@ -80,7 +80,7 @@ def arrays(run) -> dict[str, np.ndarray]:
     for cid in ids:
         st = O.bodies[cid].state
         pose = poses.get(str(cid))
-        if pose is None:  # a grain made before creation poses were recorded (issue 32)
+        if pose is None:  # a grain of a run begun before creation poses were recorded
             pose, missing = _vec(st.pos) + _quat(st.ori), missing + 1
         g["grain_id"].append(cid)
         g["grain_pose"].append(pose)

@@ -428,7 +428,7 @@ def pairs(**settings: float) -> dict:
         if not i.isReal:
             continue
         kind = "qp" if i.id1 in facets or i.id2 in facets else "qq"
-        levers = m._levers(i, frozenset(facets))  # what the EDEM pass applies, per newton of F_n
+        levers = m.levers(i, frozenset(facets))  # what the EDEM pass applies, per newton of F_n
         point, k = i.geom.contactPoint, m.p["rolling_fix_period"]
         mu_r = [a / (k * (point - O.bodies[g].state.pos).norm()) for g, a in levers]
         out[kind].append({"tan_friction": i.phys.tangensOfFrictionAngle, "max_bend": i.phys.maxBendPl,

@@ -98,6 +98,10 @@ SETTINGS: dict[str, Spec] = {
     "ke_threshold": Spec("1", 0.0, INF, lo_open=True,
                          doc="rest: kinetic energy per grain / (m g L) below this"),
     "rest_window_s": Spec("s", 0.0, INF, lo_open=True, doc="rest must hold this long"),
+    "funnel_left_fraction": Spec("1", 0.0, 1.0,
+                                 doc="rest may leave at most this fraction of the grains fed resting in the "
+                                     "funnel (a grain lodged on its wall); more is a jam and the run goes on",
+                                 legacy=0.0),
     "max_time_s": Spec("s", 0.0, INF, lo_open=True, doc="safety net on simulated time"),
     "checkpoint_interval_s": Spec("s", 0.0, INF, lo_open=True, doc="simulated time between checkpoints"),
     "rolling_model": Spec("1", 0, 2, integer=True,
@@ -154,6 +158,10 @@ _PAPER: dict[str, Any] = {
     # wall saved 10.4 % / 5.8 %. `.venv/bin/python benchmarks/rest_threshold.py` (results/rest_threshold/).
     "ke_threshold": 1e-3,
     "rest_window_s": 0.05,
+    # One to five grains lodged on the funnel wall held 7 of 24 reduced `fast` runs at the high point
+    # 0.6-6.2 s past the heap's rest while it crept or a last grain landed on the apex (apex at the
+    # 1 % stop minus final -0.46..+3.34 deg): results/rest_threshold/funnel_left.md.
+    "funnel_left_fraction": 0.01,
     "max_time_s": 12.0,
     "checkpoint_interval_s": 0.05,
     # EDEM's standard rolling friction, the paper's model: on the reduced heap it stands the heap
@@ -207,10 +215,9 @@ REDUCED_HEAP: dict[str, Any] = {"chassis_diameter": 0.02, "outlet_height": 0.01,
 # `paper` until the comparison under EDEM's rolling torque (rolling_model 2) decides.  The rule
 # (analysis.fidelity_studies.choose_profile): the cheapest profile whose mean paired difference to
 # `paper` is within +-1 deg at both design points (benchmarks/fidelity.py --study profile --out
-# results/profile_check --target-ci 1; reduced heap, apex angle, >= 24 seed pairs a point).  On the
-# model before the quinoa-quinoa rolling fix it chose `mid` (results/profile_check_old_model: `mid`
-# minus `paper` -0.62 +- 0.78 / -0.73 +- 0.92 deg at the low / high point, `fast` -2.19 +- 0.82 /
-# -1.46 +- 0.77), but the defect differed between profiles, so that choice does not carry over.
+# results/profile_check; reduced heap, apex angle, >= 24 seed pairs a point).  On the
+# model before the quinoa-quinoa rolling fix it chose `mid` (docs/model.md "Profiles"), but the
+# defect differed between profiles, so that choice does not carry over.
 # tests/test_fidelity_study.py holds this constant to the committed verdict.
 DEFAULT_PROFILE = "paper"
 

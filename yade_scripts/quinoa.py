@@ -197,7 +197,7 @@ class Model:
         self.cap_qq = p["mu_r_qq"] * self.arm
         self.cap_qp = p["mu_r_qp"] * self.arm
         self._grain_of: dict[int, int] = {}  # rolling_model 1, 2: member id -> its grain's id (_grain)
-        self._arms: dict[tuple[int, int], tuple] = {}  # rolling_model 2: contact -> _levers, kept ARM_REFRESH passes
+        self._arms: dict[tuple[int, int], tuple] = {}  # rolling_model 2: contact -> levers, kept ARM_REFRESH passes
         self._passes = 0
         if existing:
             labels = [m.label for m in O.materials]
@@ -242,7 +242,7 @@ class Model:
             # targetInterv=-1: every body's box grows by the full verletDist.  YADE's
             # default (100) shrinks the boxes of slow grains, and in a heap hit by a
             # stream some grain always outruns its box: the collider then ran at every
-            # step (measured: 10.5 -> 7.0 ms per step for 1,800 grains; README "Speed").
+            # step (docs/speed.md "Savings that change no physics": x 1.37 a step on a growing heap).
             InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()],
                                   verletDist=0.1 * self.r_member, targetInterv=-1),
             InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom()], [ip2],
@@ -414,7 +414,7 @@ class Model:
             key = (i.id1, i.id2)
             lever = arms.get(key)
             if lever is None:
-                lever = arms[key] = self._levers(i, facet_ids)
+                lever = arms[key] = self.levers(i, facet_ids)
             for g, a in lever:
                 resist[g] = resist.get(g, 0.0) + a * fn
         forces = O.forces
@@ -425,7 +425,7 @@ class Model:
                 forces.addT(g, w * (-size / speed))
         return len(resist)
 
-    def _levers(self, i, facet_ids: frozenset) -> tuple:
+    def levers(self, i, facet_ids: frozenset) -> tuple:
         """``((grain, k mu_r R), ...)`` of contact ``i``: each grain it touches and its torque per newton of F_n."""
         k = self.p["rolling_fix_period"]
         id1, id2 = i.id1, i.id2
@@ -505,7 +505,7 @@ def disc_facet(radius: float, z: float, material: int) -> int:
 
 
 FUNNEL_SEGMENTS = 48  # the polygonal funnel's radius is within 0.2 % of the circle's
-FUNNEL_RINGS = 4  # bands in height: smaller facet boxes, fewer candidate contacts (README "Speed")
+FUNNEL_RINGS = 4  # bands in height: smaller facet boxes, fewer candidate contacts (docs/speed.md "Savings that change no physics")
 
 
 def funnel_cone(p: dict) -> tuple[float, float, float, float]:

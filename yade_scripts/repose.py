@@ -40,12 +40,15 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import params as P  # noqa: E402  (pure Python: validation before yade loads)
+import reference as REF  # noqa: E402  (the measured grain size)
 from runfiles import (PHYSICS_FILES, atomic_write_json, atomic_write_text, exit_now,  # noqa: E402
                       machine, physics_fingerprint, provenance)
 
+# The paper's grain size [m], read at start so that a missing table cannot fail a finished run.
+MEASURED_SIZE_M = tuple(REF.measured(k) * 1e-3 for k in ("grain_length", "grain_width", "grain_thickness"))
 CHECKPOINT = "checkpoint.yade.gz"
 # The compact run state (yade_scripts/compact.py), written beside the checkpoint: what git holds
-# of an in-flight run (issue 32); resume takes the checkpoint if present, else this.
+# of an in-flight run, what git keeps of it; resume takes the checkpoint if present, else this.
 STATE = "state.npz"
 # trace.csv: progress every 4 checks (0.02 s simulated): time [s], step, wall time [s],
 # grains generated, alive (not removed), in the funnel (above the outlet), removed,
@@ -291,7 +294,9 @@ class Repose:
         scale = max(len(alive), 1) * self.model.grain_mass * self.Q.GRAVITY * p["grain_length"]
         ke_norm = ke / scale
         self.judge_heap_full(self.state["generated"] - in_funnel, len(alive) - in_funnel)
-        done_feeding = self.state["generated"] >= self.feed_cap() and in_funnel == 0
+        # Grains resting on the funnel wall do not hold the heap's rest (their kinetic energy counts).
+        done_feeding = (self.state["generated"] >= self.feed_cap()
+                        and in_funnel <= p["funnel_left_fraction"] * self.state["generated"])
         if done_feeding and ke_norm < p["ke_threshold"]:
             if self.state["rest_since"] is None:
                 self.state["rest_since"] = O.time
@@ -425,8 +430,7 @@ class Repose:
         reason = self.state["stop_reason"]
         ok = reason == "rest" and int(on.sum()) > 0 and math.isfinite(ang["angle_height_deg"])
         ext = self.Q.template_extents(self.model.template)
-        measured = (1.803e-3, 1.711e-3, 1.150e-3)
-        size_err = [abs(a - b) / b * 100.0 for a, b in zip(ext, measured)]
+        size_err = [abs(a - b) / b * 100.0 for a, b in zip(ext, MEASURED_SIZE_M)]
         result = {
             "status": "ok" if ok else "failed",
             "stop_reason": reason,
@@ -442,6 +446,7 @@ class Repose:
             "grains_generated": self.state["generated"],
             "heap_full_at_s": self.state.get("heap_full_at_s"),
             "grains_on_chassis": int(on.sum()),
+            "grains_in_funnel": int(len(pos) - on.sum()),
             "grains_removed": self.state["removed"],
             "simulated_time_s": self.O.time,
             "steps": self.O.iter,
@@ -543,7 +548,7 @@ def main(argv: list[str] | None = None) -> int:
             return 4
         result_path.unlink()  # the same parameters, failed before: run again
     ckpt, compact_state = outdir / CHECKPOINT, outdir / STATE
-    # What a resume starts from: the YADE checkpoint if present, else the compact state (issue 32).
+    # What a resume starts from: the YADE checkpoint if present, else the compact state.
     saved = ckpt if ckpt.exists() else compact_state if compact_state.exists() else None
     echo_path = outdir / "params.json"
     if saved is not None and echo_path.exists() and not P.same_run(json.loads(echo_path.read_text()).get("params"), p):

@@ -78,8 +78,8 @@ def build_report(results: Path) -> str:
              "column says otherwise. Each run gives three readings:", "",
              *[f"- `{k}`{' (the response)' if k == contract.RESPONSE else ''}: {v}."
                for k, v in contract.readings().items()], "",
-             "Runs made before issue 18 (the rolling model before it) have no apex reading: their Eq. (1) angle "
-             "is the median of the five highest grain tops.", "",
+             "Runs made before the apex reading was adopted (on the study's first rolling model) have no apex "
+             "reading: their Eq. (1) angle is the median of the five highest grain tops.", "",
              "## Where this study differs from the paper", "",
              *[f"- {t}" for t in differences(study, factors, results)], "",
              "## Decisions", "", *decisions_section(study), "",

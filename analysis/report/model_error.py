@@ -142,8 +142,8 @@ def model_error_section(results: Path) -> list[str]:
     # Runs made before the apex reading have no angle_top5_deg column in their responses.
     measured = folder / "measured" / RESPONSES
     if measured.is_file() and "angle_top5_deg" not in measured.read_text(encoding="utf-8").splitlines()[0]:
-        lines += ["**Old rolling model.** These runs were made before issue 18: rolling spring "
-                  "k_r = 2.25 k_n (μ_r R*)², cap arm the member radius, Eq. (1) at the median of the five "
+        lines += ["**Old rolling model.** These runs were made on the study's first rolling model: rolling "
+                  "spring k_r = 2.25 k_n (μ_r R*)², cap arm the member radius, Eq. (1) at the median of the five "
                   "highest grains. They describe that model; their rerun under today's is separate work.", ""]
     if not path.is_file():
         lines.append(not_run(f".venv/bin/python -m analysis model-error summary --results {r}",

@@ -74,9 +74,10 @@ def study_profile_section(results: Path) -> list[str]:
     """
     path = results / PROFILE_CHECK / FIDELITY_CSV
     command = (".venv/bin/python benchmarks/fidelity.py --study profile --out "
-               f"{shown_path(results / 'profile_check')} --workers 2 --target-ci 1")
+               f"{shown_path(results / 'profile_check')} --workers 2")
     if not path.is_file():
-        return [not_run(command, "Study profile (`fast` and `mid` against `paper`, issue 18): ")]
+        return [not_run(command, "Study profile (`fast` and `mid` against `paper`, by the profile rule of "
+                                 'docs/model.md "Profiles"): ')]
     table = pd.read_csv(path)
     table = table[table["study"] == "profile"]
     rows = pd.DataFrame({

@@ -80,7 +80,7 @@ def derive_seeds(base_seed: int, kind: str, n: int) -> np.ndarray:
         ``n`` distinct integers in [1, 2**31 − 1].
     """
     if base_seed < 0:
-        raise InputError(f"--base-seed: {base_seed} is negative; give a non-negative integer")
+        raise InputError(f"`base_seed`: {base_seed} is negative; give a non-negative integer")
     ss = np.random.SeedSequence(entropy=base_seed, spawn_key=(zlib.crc32(kind.encode()),))
     count = n
     while True:  # a 31-bit collision is rare; draw more words until n distinct ones
@@ -160,14 +160,14 @@ def plackett_burman(
     _check_symbols(factors, symbols)
     clash = sorted(set(dummies) & set(factors.index))
     if clash:
-        raise InputError(f"--dummies: {', '.join(clash)} is a real factor in the factors table")
+        raise InputError(f"`dummies`: {', '.join(clash)} is a real factor in the factors table")
     if n_centre < 0:
-        raise InputError("--centre: the number of centre points cannot be negative")
+        raise InputError("`n_centre`: the number of centre points cannot be negative")
     columns = symbols + list(dummies)
     if matrix == "paper":
         if tuple(columns) != PAPER_PB_COLUMNS:
-            raise InputError(f"--matrix paper: Table 3 has the columns {','.join(PAPER_PB_COLUMNS)}; "
-                             f"got {','.join(columns)} (use --matrix generated for other factors)")
+            raise InputError(f"`matrix` paper: Table 3 has the columns {','.join(PAPER_PB_COLUMNS)}; "
+                             f"got {','.join(columns)} (use `matrix` generated for other factors)")
         rows = np.array(PAPER_PB_ROWS, dtype=float)
         if n_centre == 0:
             rows = rows[np.any(rows != 0, axis=1)]
@@ -175,7 +175,7 @@ def plackett_burman(
     elif matrix == "generated":
         coded_rows = np.vstack([pyDOE3.pbdesign(len(columns)).astype(float), np.zeros((n_centre, len(columns)))])
     else:
-        raise InputError(f"--matrix: {matrix!r} is unknown; allowed: {', '.join(PB_MATRICES)}")
+        raise InputError(f"`matrix`: {matrix!r} is unknown; allowed: {', '.join(PB_MATRICES)}")
     coded = pd.DataFrame(coded_rows, columns=columns)
     return _assemble("pb", factors, coded, {}, {}, base_seed)
 
@@ -224,25 +224,25 @@ def steepest_ascent(
     _check_symbols(factors, symbols)
     k = len(symbols)
     if len(start) != k:
-        raise InputError(f"--start: expected {k} values (one per factor of --factors), got {len(start)}")
+        raise InputError(f"`start`: expected {k} values (one per factor of `symbols`), got {len(start)}")
     if n_steps < 2:
-        raise InputError("--steps: a path needs at least 2 steps")
+        raise InputError("`n_steps`: a path needs at least 2 steps")
     if (step is None) == (direction is None):
-        raise InputError("give exactly one of --step (actual increments) or --direction (coded)")
+        raise InputError("give exactly one of `step` (actual increments) or `direction` (coded)")
     half = factors.loc[symbols, "half_range"].to_numpy()
     if step is not None:
         if len(step) != k:
-            raise InputError(f"--step: expected {k} values, got {len(step)}")
+            raise InputError(f"`step`: expected {k} values, got {len(step)}")
         increment = np.asarray(step, dtype=float)
     else:
         d = np.asarray(direction, dtype=float)
         if len(d) != k:
-            raise InputError(f"--direction: expected {k} values, got {len(d)}")
+            raise InputError(f"`direction`: expected {k} values, got {len(d)}")
         if not np.any(d):
-            raise InputError("--direction: all components are zero")
+            raise InputError("`direction`: all components are zero")
         increment = coded_step * d / np.max(np.abs(d)) * half
     if not np.any(increment):
-        raise InputError("--step: all increments are zero; the path would not move")
+        raise InputError("`step`: all increments are zero; the path would not move")
     actual = np.asarray(start, dtype=float) + np.outer(np.arange(n_steps), increment)
     centre = factors.loc[symbols, "centre"].to_numpy()
     coded = pd.DataFrame(np.round((actual - centre) / half, 10), columns=symbols)
@@ -282,16 +282,16 @@ def box_behnken(
     _check_symbols(factors, symbols)
     k = len(symbols)
     if k < 3:
-        raise InputError(f"--factors: a Box-Behnken design needs at least 3 factors, got {k}")
+        raise InputError(f"`symbols`: a Box-Behnken design needs at least 3 factors, got {k}")
     if n_centre < 1:
-        raise InputError("--centre: a Box-Behnken design needs at least 1 centre point")
+        raise InputError("`n_centre`: a Box-Behnken design needs at least 1 centre point")
     lo = factors.loc[symbols, "low"].to_numpy() if low is None else np.asarray(low, dtype=float)
     hi = factors.loc[symbols, "high"].to_numpy() if high is None else np.asarray(high, dtype=float)
     if len(lo) != k or len(hi) != k:
-        raise InputError(f"--low/--high: expected {k} values each (one per factor)")
+        raise InputError(f"`low`/`high`: expected {k} values each (one per factor)")
     if np.any(lo >= hi):
         sym = symbols[int(np.flatnonzero(lo >= hi)[0])]
-        raise InputError(f"--low/--high: factor {sym}: low must be below high")
+        raise InputError(f"`low`/`high`: factor {sym}: low must be below high")
     coded = pd.DataFrame(pyDOE3.bbdesign(k, center=n_centre), columns=symbols)
     centre = dict(zip(symbols, (lo + hi) / 2))
     half = dict(zip(symbols, (hi - lo) / 2))
@@ -323,9 +323,9 @@ def verification(
     pandas.DataFrame
         Design table; coded columns relative to the factors table's ranges.
     """
-    _check_symbols(factors, list(point))
+    _check_symbols(factors, list(point), "point")
     if n_repeats < 1:
-        raise InputError("--repeats: need at least 1 run")
+        raise InputError("`n_repeats`: need at least 1 run")
     coded = pd.DataFrame(
         {s: np.full(n_repeats, round((v - factors.at[s, "centre"]) / factors.at[s, "half_range"], 10))
          for s, v in point.items()}
@@ -333,11 +333,12 @@ def verification(
     return _assemble("verify", factors, coded, {}, {}, base_seed)
 
 
-def _check_symbols(factors: pd.DataFrame, symbols: Sequence[str]) -> None:
+def _check_symbols(factors: pd.DataFrame, symbols: Sequence[str], parameter: str = "symbols") -> None:
+    """Refuse no factors, or a symbol not in the factors table (the message names ``parameter``)."""
     if not symbols:
-        raise InputError("--factors: no factors given")
+        raise InputError(f"`{parameter}`: no factors given")
     unknown = [s for s in symbols if s not in factors.index]
     if unknown:
         raise InputError(
-            f"--factors: {', '.join(unknown)} not in the factors table; allowed are {', '.join(factors.index)}"
+            f"`{parameter}`: {', '.join(unknown)} not in the factors table; allowed are {', '.join(factors.index)}"
         )

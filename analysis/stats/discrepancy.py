@@ -570,7 +570,7 @@ def analyse(
         JSON-ready result; keys described in the module docstring.
     """
     if not 0.0 < alpha < 1.0:
-        raise InputError(f"--alpha {alpha}: must be between 0 and 1")
+        raise InputError(f"`alpha` {alpha}: must be between 0 and 1")
     d = (table["measured"] - table["simulated"]).to_numpy(dtype=float)
     n = len(d)
     constant = [c for c in conditions if table[c].nunique() <= 1]

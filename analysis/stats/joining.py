@@ -39,17 +39,17 @@ def check_cells(raw: pd.DataFrame, role: str, source: str, ignore: tuple[str, ..
     raw = raw.drop(columns=[c for c in ignore if c in raw.columns])
     for col in (ID, VALUE):
         if col not in raw.columns:
-            raise InputError(f"--{role} {source}: no '{col}' column (columns: {', '.join(raw.columns)})")
+            raise InputError(f"`{role}` {source}: no '{col}' column (columns: {', '.join(raw.columns)})")
     raw = raw.apply(lambda s: s.str.strip())
     empty_id = raw[ID] == ""
     if empty_id.any():
-        raise InputError(f"--{role} {source}: column '{ID}', line {int(np.flatnonzero(empty_id.to_numpy())[0]) + 2}: empty")
+        raise InputError(f"`{role}` {source}: column '{ID}', line {int(np.flatnonzero(empty_id.to_numpy())[0]) + 2}: empty")
     values = pd.to_numeric(raw[VALUE], errors="coerce")
     bad = values.isna() | ~np.isfinite(values)
     if bad.any():
         row = int(np.flatnonzero(bad.to_numpy())[0])
         raise InputError(
-            f"--{role} {source}: column '{VALUE}', line {row + 2} ({ID} {raw[ID].iloc[row]}): "
+            f"`{role}` {source}: column '{VALUE}', line {row + 2} ({ID} {raw[ID].iloc[row]}): "
             f"{raw[VALUE].iloc[row]!r} is not a number"
         )
     for col in (c for c in raw.columns if c not in (ID, VALUE)):
@@ -57,8 +57,8 @@ def check_cells(raw: pd.DataFrame, role: str, source: str, ignore: tuple[str, ..
         if empty.any():
             row = int(np.flatnonzero(empty.to_numpy())[0])
             raise InputError(
-                f"--{role} {source}: column '{col}', line {row + 2} ({ID} {raw[ID].iloc[row]}): "
-                "empty condition; fill it in or pass --ignore " + col
+                f"`{role}` {source}: column '{col}', line {row + 2} ({ID} {raw[ID].iloc[row]}): "
+                f"empty condition; fill it in or pass `ignore` {col}"
             )
     raw[VALUE] = values.astype(float)
     return raw
@@ -92,8 +92,8 @@ def collapse(raw: pd.DataFrame, role: str, source: str,
             continue
         cells = raw.loc[raw[ID] == differs, col]
         raise InputError(
-            f"--{role} {source}: {ID} {differs}: replicate rows disagree in column '{col}' "
-            f"({', '.join(sorted(set(cells)))}); if it is not a condition, pass --ignore {col}"
+            f"`{role}` {source}: {ID} {differs}: replicate rows disagree in column '{col}' "
+            f"({', '.join(sorted(set(cells)))}); if it is not a condition, pass `ignore` {col}"
         )
     conditions = [c for c in columns if c not in dropped]
     rows = [{ID: cid, **{c: g[c].iloc[0] for c in conditions}, VALUE: float(g[VALUE].mean()), "n_rows": len(g)}
@@ -177,7 +177,7 @@ def join_tables(
         raise InputError(f"column '{reserved[0]}': reserved name; rename it (reserved: {', '.join(RESERVED)})")
     unknown = [c for c in encodings if c not in conditions_raw]
     if unknown:
-        raise InputError(f"--encode {unknown[0]}: not a condition column (conditions: {', '.join(conditions_raw)})")
+        raise InputError(f"`encodings` {unknown[0]}: not a condition column (conditions: {', '.join(conditions_raw)})")
 
     table = pd.DataFrame({ID: shared_ids})
     sources: dict[str, str] = {}
@@ -198,7 +198,7 @@ def join_tables(
             if missing:
                 cid = shared_ids[list(text).index(missing[0])]
                 raise InputError(
-                    f"column '{col}', {ID} {cid}: level {missing[0]!r} has no number in --encode "
+                    f"column '{col}', {ID} {cid}: level {missing[0]!r} has no number in `encodings` "
                     f"(mapped: {', '.join(rule)})"
                 )
             table[col] = [rule[lv] for lv in text]
@@ -212,7 +212,7 @@ def join_tables(
                 i = int(np.flatnonzero(numbers.isna().to_numpy())[0])
                 raise InputError(
                     f"column '{col}', {ID} {shared_ids[i]}: {text[i]!r} is not a number; "
-                    f"pass --encode {col}=onehot or --encode {col}=level:number,... (or --ignore {col})"
+                    f"pass `encodings` {col}=onehot or `encodings` {col}=level:number,... (or `ignore` {col})"
                 )
         conditions.append(col)
     table["measured"] = m[VALUE].to_numpy()

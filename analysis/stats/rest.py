@@ -1,7 +1,8 @@
 """The rest threshold, read back from a run's settling trace (``trace.csv``).
 
 A repose run stops at rest (``yade_scripts/repose.py``, ``Repose.housekeeping``) once
-feeding has stopped and the funnel is empty and the kinetic energy per grain,
+feeding has stopped, the funnel is empty but for at most ``funnel_left_fraction`` of the
+grains fed (grains lodged on its wall), and the kinetic energy per grain,
 ``ke_norm`` = KE / (N m g L), has stayed below ``ke_threshold`` for ``rest_window_s``.
 Its ``trace.csv`` logs ``ke_norm`` and, once feeding has stopped, the three angle
 readings every 0.02 s of simulated time. :func:`rest_stop` replays the stop rule on such a
@@ -49,18 +50,21 @@ def _check(trace: pd.DataFrame) -> None:
         raise InputError("an empty trace has no rest to find")
 
 
-def settling(trace: pd.DataFrame) -> pd.Series:
+def settling(trace: pd.DataFrame, funnel_left: float = 0.0) -> pd.Series:
     """Rows where the run's rest rule may count: feeding stopped and the funnel empty.
 
     Feeding has stopped where the readings are logged (the run logs them once the
     generated count reached its cap) -- when the trace has reading columns -- and the
-    generated count no longer rises (it equals its largest later value); the funnel is
-    empty where ``in_funnel == 0``.
+    generated count no longer rises (it equals its largest later value); the funnel counts
+    as empty where ``in_funnel <= funnel_left * generated``.
 
     Parameters
     ----------
     trace
         A run's ``trace.csv`` as a DataFrame (``yade_scripts/repose.py`` TRACE_COLUMNS).
+    funnel_left
+        The run's ``funnel_left_fraction`` [1], in [0, 1] (0: the rule before it, the
+        funnel empty).
 
     Returns
     -------
@@ -68,9 +72,11 @@ def settling(trace: pd.DataFrame) -> pd.Series:
         Boolean, aligned with ``trace``.
     """
     _check(trace)
+    if not 0.0 <= funnel_left <= 1.0:
+        raise InputError(f"`funnel_left` {funnel_left}: must be in [0, 1]")
     gen = trace["generated"].to_numpy(dtype=float)
     later_max = np.maximum.accumulate(gen[::-1])[::-1]
-    ok = (gen >= later_max) & (trace["in_funnel"].to_numpy(dtype=float) == 0)
+    ok = (gen >= later_max) & (trace["in_funnel"].to_numpy(dtype=float) <= funnel_left * gen)
     present = [c for c in READINGS if c in trace.columns]
     if present:
         ok &= trace[present].notna().all(axis=1).to_numpy()
@@ -93,7 +99,8 @@ def _finals(trace: pd.DataFrame, final: Mapping[str, float] | None) -> dict[str,
 
 def rest_stop(trace: pd.DataFrame, threshold: float, window_s: float, *,
               final: Mapping[str, float] | None = None, final_t_s: float | None = None,
-              final_wall_s: float | None = None, run_threshold: float | None = None) -> pd.Series:
+              final_wall_s: float | None = None, run_threshold: float | None = None,
+              funnel_left: float = 0.0) -> pd.Series:
     """When a run would have stopped at rest under ``threshold``, and its readings then.
 
     The run's rule replayed on the trace's rows: a row counts when :func:`settling` holds
@@ -121,6 +128,8 @@ def rest_stop(trace: pd.DataFrame, threshold: float, window_s: float, *,
         The threshold the run itself stopped at, if it stopped at rest. A threshold at or
         above it whose stop the trace's rows do not show (the run ended within the window,
         between two rows) stops at the run's end: ``stop_at`` is ``"run end"``.
+    funnel_left
+        The run's ``funnel_left_fraction`` (:func:`settling`).
 
     Returns
     -------
@@ -142,12 +151,12 @@ def rest_stop(trace: pd.DataFrame, threshold: float, window_s: float, *,
     """
     _check(trace)
     if not threshold > 0:
-        raise InputError(f"threshold {threshold}: must be > 0")
+        raise InputError(f"`threshold` {threshold}: must be > 0")
     if not window_s >= 0:
-        raise InputError(f"window_s {window_s}: must be >= 0")
+        raise InputError(f"`window_s` {window_s}: must be >= 0")
     t = trace["t_s"].to_numpy(dtype=float)
     ke = trace["ke_norm"].to_numpy(dtype=float)
-    counts = settling(trace).to_numpy() & (ke < threshold)
+    counts = settling(trace, funnel_left).to_numpy() & (ke < threshold)
     fin = _finals(trace, final)
     fin_t = float(t[-1]) if final_t_s is None else float(final_t_s)
     fin_wall = float(trace["wall_s"].iloc[-1]) if final_wall_s is None else float(final_wall_s)
@@ -241,6 +250,7 @@ def choose_threshold(traces: Mapping[str, pd.DataFrame], candidates: Sequence[fl
                      finals: Mapping[str, Mapping[str, float]] | None = None,
                      ends: Mapping[str, tuple[float, float]] | None = None,
                      run_thresholds: Mapping[str, float] | None = None,
+                     funnel_lefts: Mapping[str, float] | None = None,
                      judge: str = "bracket") -> ThresholdChoice:
     """The largest candidate threshold whose stop keeps apex and flank near their final values on every trace.
 
@@ -262,6 +272,8 @@ def choose_threshold(traces: Mapping[str, pd.DataFrame], candidates: Sequence[fl
         Name -> (final_t_s, final_wall_s) [s] of the run's end.
     run_thresholds
         Name -> the threshold the run stopped at (:func:`rest_stop`'s ``run_threshold``).
+    funnel_lefts
+        Name -> the run's ``funnel_left_fraction`` (:func:`settling`; default 0).
     judge
         The deviation that must be within tolerance: ``"stop"``, |R_dev| (the stop row);
         ``"bracket"`` (default), the larger of |R_dev| and |R_dev_prev| (the real stop
@@ -283,14 +295,14 @@ def choose_threshold(traces: Mapping[str, pd.DataFrame], candidates: Sequence[fl
         if APEX not in tr.columns or FLANK not in tr.columns:
             raise InputError(f"trace {name}: no {APEX} / {FLANK} readings to judge a threshold by")
     if judge not in _JUDGED:
-        raise InputError(f"judge {judge!r}: one of {', '.join(_JUDGED)}")
-    finals, ends, run_thresholds = finals or {}, ends or {}, run_thresholds or {}
+        raise InputError(f"`judge` {judge!r}: one of {', '.join(_JUDGED)}")
+    finals, ends, run_thresholds, funnel_lefts = finals or {}, ends or {}, run_thresholds or {}, funnel_lefts or {}
     rows = []
     for thr in sorted(set(float(c) for c in candidates), reverse=True):
         for name, tr in traces.items():
             end = ends.get(name, (None, None))
             r = rest_stop(tr, thr, window_s, final=finals.get(name), final_t_s=end[0], final_wall_s=end[1],
-                          run_threshold=run_thresholds.get(name))
+                          run_threshold=run_thresholds.get(name), funnel_left=funnel_lefts.get(name, 0.0))
             apex, flank = _judged(r, APEX, judge), _judged(r, FLANK, judge)
             r["apex_judged_deg"], r["flank_judged_deg"] = apex, flank
             r["meets"] = bool(r["stopped"] and apex <= apex_tol + 1e-12 and flank <= flank_tol + 1e-12)

@@ -368,7 +368,7 @@ def fit_model(
         lof = fit.lack_of_fit()
         if lof["df_pe"] == 0:
             raise InputError("lack of fit needs replicated points (runs at identical factor settings, e.g. "
-                             "centre points); the table has none (pass --no-lack-of-fit to skip it)")
+                             "centre points); the table has none (pass `require_lack_of_fit=False` to skip it)")
         if lof["df_lof"] <= 0:
             raise InputError(f"lack of fit has no degrees of freedom: the model has {p} terms for "
                              f"{int(groups.max()) + 1} distinct design points")
@@ -564,11 +564,11 @@ def fit_table(
     """
     symbols = list(symbols)
     if not symbols:
-        raise InputError("--factors: no factors given")
+        raise InputError("`symbols`: no factors given")
     cols = factor_columns(table, symbols, factors)
     require_columns(table, [response], "response column")
     if response in cols.values():
-        raise InputError(f"--response: '{response}' is also a factor column")
+        raise InputError(f"`response`: '{response}' is also a factor column")
     actual = np.column_stack([numeric_column(table, cols[s]) for s in symbols])
     y = numeric_column(table, response)
     for i, s in enumerate(symbols):
@@ -615,7 +615,7 @@ def analyse(
         ``full``, ``reduced`` (see :meth:`ModelFit.report`) and, with a target, ``optimum``.
     """
     if not 0 < alpha < 1:
-        raise InputError(f"--alpha: {alpha} is not between 0 and 1")
+        raise InputError(f"`alpha`: {alpha} is not between 0 and 1")
     full = fit_table(table, response, symbols, factors, require_lack_of_fit)
     reduced = backward_eliminate(full, alpha, require_lack_of_fit)
     out: dict[str, Any] = {
@@ -633,7 +633,7 @@ def analyse(
             missing = [s for s in symbols if s not in reference]
             extra = [s for s in reference if s not in symbols]
             if missing or extra:
-                raise InputError(f"--reference: give exactly one value per factor ({', '.join(symbols)})")
+                raise InputError(f"`reference`: give exactly one value per factor ({', '.join(symbols)})")
             ref = full.coding.code(np.array([reference[s] for s in symbols]))
         out["optimum"] = solve_target(reduced, target, ref, level)
     return out

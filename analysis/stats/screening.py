@@ -114,6 +114,9 @@ def screen_arrays(
     err_ss = float(sum_sq[m - n_dummies:].sum()) + pe_ss
     err_df = n_dummies + max(n_c - 1, 0)
     ms_err = err_ss / err_df if err_df > 0 else float("nan")
+    if ms_err == 0:
+        raise InputError("`response`: the dummy columns and centre points show no error at all (a response "
+                         "the design explains exactly, such as a factor column): nothing to test the effects against")
     with np.errstate(divide="ignore", invalid="ignore"):
         t = effects / np.sqrt(4 * ms_err / n_f) if err_df > 0 else np.full(m, np.nan)
     p = 2 * stats.t.sf(np.abs(t), err_df) if err_df > 0 else np.full(m, np.nan)
@@ -224,7 +227,7 @@ def screen(
         ``significant``), run counts and ``alpha``.
     """
     if not 0 < alpha < 1:
-        raise InputError(f"--alpha: {alpha} is not between 0 and 1")
+        raise InputError(f"`alpha`: {alpha} is not between 0 and 1")
     require_columns(table, [response], "response column")
     if dummies is None:
         dummies = [d for d in DEFAULT_DUMMIES if d in table.columns]
@@ -238,9 +241,9 @@ def screen(
     factors = list(factors)
     both = sorted(set(factors) & set(dummies))
     if both:
-        raise InputError(f"--factors/--dummies: {', '.join(both)} named as both factor and dummy")
+        raise InputError(f"`factors`/`dummies`: {', '.join(both)} named as both factor and dummy")
     if response in factors + dummies:
-        raise InputError(f"--response: '{response}' is also a factor or dummy column")
+        raise InputError(f"`response`: '{response}' is also a factor or dummy column")
     columns = factors + dummies
     require_columns(table, columns, "coded column")
     coded = np.column_stack([coded_column(table, c) for c in columns])

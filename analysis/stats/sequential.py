@@ -39,7 +39,7 @@ def check_reachable(gp: GaussianProcess, target: float, cand: np.ndarray, n_runs
         raise InputError(
             f"target {target:g} deg is out of reach of the region: the surrogate fitted to the {n_runs} runs so far "
             f"predicts {mu.min():.1f}-{mu.max():.1f} deg over it ({UNREACHABLE_Z:g}-sd band {lo:.1f}-{hi:.1f}), "
-            f"the target lies {side}; widen --region or calibrate other --factors (runs done are kept)")
+            f"the target lies {side}; widen `region` or calibrate other `factors` (runs done are kept)")
 
 
 def chosen_point(gp: GaussianProcess, target: float, cand: np.ndarray) -> np.ndarray:

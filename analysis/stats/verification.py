@@ -50,7 +50,7 @@ def verify_values(values: np.ndarray, measured: float, alpha: float = 0.05) -> d
     if len(y) < 2:
         raise InputError(f"too few runs: {len(y)}; a t-test needs at least 2 repeated simulations")
     if measured == 0 or not np.isfinite(measured):
-        raise InputError(f"--measured: {measured} cannot be a reference for relative errors (non-zero, finite)")
+        raise InputError(f"`measured`: {measured} cannot be a reference for relative errors (non-zero, finite)")
     rel = 100 * np.abs(y - measured) / abs(measured)
     if np.ptp(y) == 0:  # no spread: the t statistic is undefined unless the mean equals m
         t, p = (0.0, 1.0) if y[0] == measured else (float("inf") * np.sign(y[0] - measured), 0.0)
@@ -77,7 +77,7 @@ def verify_values(values: np.ndarray, measured: float, alpha: float = 0.05) -> d
 def verify(table: pd.DataFrame, response: str, measured: float, alpha: float = 0.05) -> dict[str, Any]:
     """:func:`verify_values` on a table's response column (every row is used; bad cells raise)."""
     if not 0 < alpha < 1:
-        raise InputError(f"--alpha: {alpha} is not between 0 and 1")
+        raise InputError(f"`alpha`: {alpha} is not between 0 and 1")
     out = verify_values(numeric_column(table, response), measured, alpha)
     if "run_id" in table.columns:
         out["run_ids"] = table["run_id"].astype(str).tolist()

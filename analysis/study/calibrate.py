@@ -100,14 +100,14 @@ from analysis.stats.gp import GaussianProcess
 from analysis.stats.sequential import candidates, check_reachable, chosen_point, consistent_mask, initial_design
 from analysis.stats.verification import verify_values
 from analysis.study import driver
-from analysis.tables import jsonable, parse_list, read_table
+from analysis.study.config import DEFAULT_FACTORS, CalibrateConfig
+from analysis.tables import jsonable, parse_list, print_json, read_table
 
 
 # Simulator: design rows (actual parameter columns by name, run_id, seed) ->
 # run_id, status ("ok"/"failed") and angle_height_deg (degrees), one row per run.
 Simulator = Callable[[pd.DataFrame], pd.DataFrame]
 
-DEFAULT_FACTORS: tuple[str, ...] = ("E", "F", "G")  # significant in the paper's screening (Table 4)
 PAPER_BBD_REGION: dict[str, tuple[float, float]] = {"E": (0.20, 0.40), "F": (0.31, 0.45), "G": (0.04, 0.10)}
 N_SET_CANDIDATES = 4096  # quasi-random points of the region on which the consistent set is mapped
 N_SAMPLE = 100  # points of the consistent set written out
@@ -204,7 +204,7 @@ def make_settings(
     fake: str = "paper",
     profile: str | None = None,
 ) -> Settings:
-    """Validated :class:`Settings` from user options (every check names the option).
+    """Validated :class:`Settings` from user options (every check names the parameter).
 
     Parameters
     ----------
@@ -230,13 +230,13 @@ def make_settings(
     Settings
     """
     if not (np.isfinite(target) and 0 < target < 90):
-        raise InputError(f"--target: {target} is not a repose angle; give degrees between 0 and 90")
+        raise InputError(f"`target`: {target} is not a repose angle; give degrees between 0 and 90")
     factors = list(factors)
     if not factors:
-        raise InputError("--factors: no factors given")
+        raise InputError("`factors`: no factors given")
     unknown = [s for s in factors if s not in factors_table.index]
     if unknown:
-        raise InputError(f"--factors: {', '.join(unknown)} not in the factors table; "
+        raise InputError(f"`factors`: {', '.join(unknown)} not in the factors table; "
                          f"allowed are {', '.join(factors_table.index)}")
     k = len(factors)
     low, high = _region(factors_table, factors, region)
@@ -244,44 +244,44 @@ def make_settings(
     clash = [s for s in fixed if s in factors]
     bad = [s for s in fixed if s not in factors_table.index]
     if bad:
-        raise InputError(f"--fixed: {', '.join(bad)} not in the factors table")
+        raise InputError(f"`fixed`: {', '.join(bad)} not in the factors table")
     if clash:
-        raise InputError(f"--fixed: {', '.join(clash)} is calibrated (--factors); a calibrated factor cannot be fixed")
+        raise InputError(f"`fixed`: {', '.join(clash)} is calibrated (`factors`); a calibrated factor cannot be fixed")
     fixed_all = {s: float(fixed.get(s, factors_table.at[s, "centre"])) for s in factors_table.index if s not in factors}
     n_initial = default_initial(k) if n_initial is None else n_initial
     if n_initial < k + 2:
-        raise InputError(f"--initial: {n_initial} runs cannot fit a trend in {k} factors and the noise; "
+        raise InputError(f"`n_initial`: {n_initial} runs cannot fit a trend in {k} factors and the noise; "
                          f"give at least {k + 2}")
     if n_verify < 2:
-        raise InputError(f"--verify-runs: {n_verify}; the verification needs at least 2 repeats")
+        raise InputError(f"`n_verify`: {n_verify}; the verification needs at least 2 repeats")
     if budget < n_initial + n_verify:
-        raise InputError(f"--budget: {budget} is too small: the initial design needs {n_initial} runs (--initial) "
-                         f"and the verification {n_verify} (--verify-runs); give at least {n_initial + n_verify}")
-    for name, v in (("--noise-sd", noise_sd), ("--tolerance-pct", tolerance_pct)):
+        raise InputError(f"`budget`: {budget} is too small: the initial design needs {n_initial} runs (`n_initial`) "
+                         f"and the verification {n_verify} (`n_verify`); give at least {n_initial + n_verify}")
+    for name, v in (("noise_sd", noise_sd), ("tolerance_pct", tolerance_pct)):
         if not (np.isfinite(v) and v > 0):
-            raise InputError(f"{name}: {v} must be a positive number")
+            raise InputError(f"`{name}`: {v} must be a positive number")
     target_sd = target * tolerance_pct / 100 if target_sd is None else target_sd
     if not (np.isfinite(target_sd) and target_sd >= 0):
-        raise InputError(f"--target-sd: {target_sd} must be a non-negative number")
+        raise InputError(f"`target_sd`: {target_sd} must be a non-negative number")
     if not 0 < level < 1:
-        raise InputError(f"--level: {level} is not between 0 and 1")
+        raise InputError(f"`level`: {level} is not between 0 and 1")
     if seed < 0:
-        raise InputError(f"--seed: {seed} is negative; give a non-negative integer")
+        raise InputError(f"`seed`: {seed} is negative; give a non-negative integer")
     if backend not in BACKENDS:
-        raise InputError(f"backend {backend!r}: allowed are {', '.join(BACKENDS)}")
+        raise InputError(f"`backend` {backend!r}: allowed are {', '.join(BACKENDS)}")
     if backend == "analytic":
         analytic_response.check_name(fake)
         if profile is not None:
-            raise InputError("--profile: only the driver backend runs profiles")
+            raise InputError("`profile`: only the driver backend runs profiles")
     elif profile is not None and profile not in driver_profiles():
-        raise InputError(f"--profile: {profile!r} is unknown; allowed are {', '.join(driver_profiles())}")
+        raise InputError(f"`profile`: {profile!r} is unknown; allowed are {', '.join(driver_profiles())}")
     return Settings(float(target), tuple(factors), tuple(low), tuple(high), fixed_all, budget, n_initial, n_verify,
                     float(noise_sd), float(target_sd), float(tolerance_pct), float(level), seed, backend,
                     fake if backend == "analytic" else None, profile)
 
 
 def _region(factors_table: pd.DataFrame, factors: list[str], spec: str) -> tuple[list[float], list[float]]:
-    """Low and high of each calibrated factor from a ``--region`` value."""
+    """Low and high of each calibrated factor from a ``region`` value."""
     def base(s: str) -> tuple[float, float]:
         if spec != "table2" and s in PAPER_BBD_REGION:
             return PAPER_BBD_REGION[s]
@@ -289,7 +289,7 @@ def _region(factors_table: pd.DataFrame, factors: list[str], spec: str) -> tuple
 
     given: dict[str, tuple[float, float]] = {}
     if spec not in ("bbd", "table2"):
-        for item in parse_list(spec, "--region"):
+        for item in parse_list(spec, "`region`"):
             sym, sep, rng_text = item.partition("=")
             lo_text, colon, hi_text = rng_text.partition(":")
             try:
@@ -297,13 +297,13 @@ def _region(factors_table: pd.DataFrame, factors: list[str], spec: str) -> tuple
                     raise ValueError
                 lo, hi = float(lo_text), float(hi_text)
             except ValueError:
-                raise InputError(f"--region: {item!r} is not SYMBOL=LOW:HIGH (e.g. E=0.2:0.4), "
+                raise InputError(f"`region`: {item!r} is not SYMBOL=LOW:HIGH (e.g. E=0.2:0.4), "
                                  "nor 'bbd' or 'table2'") from None
             sym = sym.strip()
             if sym not in factors:
-                raise InputError(f"--region: {sym} is not calibrated (--factors {','.join(factors)})")
+                raise InputError(f"`region`: {sym} is not calibrated (`factors` {','.join(factors)})")
             if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-                raise InputError(f"--region: factor {sym}: low {lo:g} must be below high {hi:g}")
+                raise InputError(f"`region`: factor {sym}: low {lo:g} must be below high {hi:g}")
             given[sym] = (lo, hi)
     bounds = [given.get(s, base(s)) for s in factors]
     return [b[0] for b in bounds], [b[1] for b in bounds]
@@ -700,3 +700,34 @@ def make_simulator(settings: Settings, out: Path) -> Simulator:
 
 
 # ---------------------------------------------------------------- command line
+
+def main(config: CalibrateConfig) -> int:
+    """``python -m analysis calibrate``: run or resume the calibration and print its result."""
+    factors_table = contract.factors(config.factors_csv)
+    settings = make_settings(factors_table, config.target, config.factors, config.region, config.fixed,
+                             config.budget, config.initial, config.verify_runs, config.noise_sd, config.target_sd,
+                             config.tolerance_pct, config.level, config.seed, "driver", "paper", config.profile)
+    result = run_calibration(settings, make_simulator(settings, config.out), config.out, factors_table)
+    if config.as_json:
+        print_json(result)
+        return 0
+    c, v = result["chosen"], result["verification"]
+    print("chosen point: " + ", ".join(f"{s}={c[s]:.4g}" for s in result["factors"]))
+    print(f"predicted {result['predicted_deg']:.3f} deg, {100 * result['level']:g}% interval of the mean "
+          f"[{result['interval_mean_deg'][0]:.3f}, {result['interval_mean_deg'][1]:.3f}], of one run "
+          f"[{result['interval_new_run_deg'][0]:.3f}, {result['interval_new_run_deg'][1]:.3f}]")
+    print(f"simulations: {result['n_simulations']} of {result['budget']} ({result['n_initial']} initial, "
+          f"{result['n_sequential']} sequential, {result['n_verify']} verification)")
+    if "mean" in v:
+        angles = ", ".join(f"{a:.3f}" for a in v["angles_deg"])
+        print(f"verification: {angles} deg, mean {v['mean']:.3f}; error of the mean "
+              f"{v['relative_error_of_mean_pct']:.3f} %, mean relative error {v['mean_relative_error_pct']:.3f} %")
+    print(f"reached: {'yes' if result['reached'] else 'no'} ({result['rule']})")
+    cs = result["consistent_set"]
+    if cs["extent"][result["factors"][0]] is not None:
+        print(f"consistent set ({100 * cs['share_of_region']:.1f} % of the region): "
+              + ", ".join(f"{s} {lo:.4g}..{hi:.4g}" for s, (lo, hi) in cs["extent"].items()))
+    else:
+        print("consistent set: empty")
+    print(f"files: {config.out}")
+    return 0

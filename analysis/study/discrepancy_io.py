@@ -26,7 +26,7 @@ def parse_encoding(spec: str) -> tuple[str, str | dict[str, float]]:
     Parameters
     ----------
     spec
-        One ``--encode`` argument.
+        One encoding as text (the command line's ``--encode``).
 
     Returns
     -------
@@ -36,7 +36,7 @@ def parse_encoding(spec: str) -> tuple[str, str | dict[str, float]]:
     column, sep, rule = spec.partition("=")
     column, rule = column.strip(), rule.strip()
     if not sep or not column or not rule:
-        raise InputError(f"--encode {spec!r}: expected COL=onehot or COL=level:number,...")
+        raise InputError(f"`encodings` {spec!r}: expected COL=onehot or COL=level:number,...")
     if rule == ONEHOT:
         return column, ONEHOT
     mapping: dict[str, float] = {}
@@ -47,7 +47,7 @@ def parse_encoding(spec: str) -> tuple[str, str | dict[str, float]]:
         except ValueError:
             colon = ""
         if not colon or not level.strip():
-            raise InputError(f"--encode {spec!r}: {item!r} is not level:number")
+            raise InputError(f"`encodings` {spec!r}: {item!r} is not level:number")
     return column, mapping
 
 
@@ -69,11 +69,11 @@ def read_cells(path: Path | str, role: str, ignore: tuple[str, ...] = (), quanti
         series = condition_table(load_measured(path), quantity, pair)
         raw = series.astype(object).where(series.notna(), "").astype(str)
     else:
-        raw = read_text_csv(path, f"--{role} {path}")
+        raw = read_text_csv(path, f"`{role}` {path}")
         if ID not in raw.columns and {"measurement_id", "quantity"} <= set(raw.columns):
             quantities = ", ".join(dict.fromkeys(raw["quantity"].str.strip()))
-            raise InputError(f"--{role} {path}: a measured-data file (measurement_id, quantity, ...); pass "
-                             f"--quantity Q [--pair P] to take one series of it (quantities: {quantities})")
+            raise InputError(f"`{role}` {path}: a measured-data file (measurement_id, quantity, ...); pass "
+                             f"`quantity` Q [`pair` P] to take one series of it (quantities: {quantities})")
     return check_cells(raw, role, str(path), ignore)
 
 

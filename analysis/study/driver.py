@@ -71,7 +71,7 @@ import threading
 import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any, Callable, Iterable, Iterator
 
@@ -85,7 +85,7 @@ from analysis.layout import (CHECKPOINT, COMPACT_STATE, DRIVER_LOG, INPUT_JSON, 
                              SUPERSEDED)
 from analysis.paths import FACTORS_CSV, REPOSE_SCRIPT, YADE_PYTHON
 from analysis.stats.designs import DUMMIES_DEFAULT
-from analysis.study import Options
+from analysis.study.config import RunDesignConfig, RunOptions
 from analysis.tables import SYMBOL_RE, numeric_column, read_table, require_columns
 
 
@@ -99,44 +99,6 @@ EXIT_MEANING = {1: "crash (Python exception, see the log's traceback)",
                 4: "the folder holds another run (refused)", 134: "abort in YADE's C++ code (SIGABRT)"}
 SIGNAL_MEANING = {signal.SIGABRT: "abort in YADE's C++ code", signal.SIGKILL: "out of memory, or killed by hand",
                   signal.SIGSEGV: "segmentation fault"}
-
-
-@dataclass(frozen=True)
-class RunOptions:
-    """How to run a design: profile, parallelism, limits, settings for every row.
-
-    Attributes
-    ----------
-    profile
-        Profile of ``yade_scripts/params.py`` (``params.DEFAULT_PROFILE`` if not given).
-    workers
-        Processes at a time on this machine (default ``os.cpu_count()``).
-    timeout_s
-        Wall-time limit of one run [s]; ``None``: none.
-    scheduler
-        Address of a Dask distributed scheduler; ``None``: run here.
-    overrides
-        Settings of ``params.SETTINGS`` (not factors, not the seed) for every row.
-    threads
-        YADE threads of each run (``OMP_NUM_THREADS``), 1 to ``os.cpu_count()``.
-    """
-
-    profile: str = contract.DEFAULT_PROFILE
-    workers: int | None = None
-    timeout_s: float | None = None
-    scheduler: str | None = None
-    overrides: dict[str, float] = field(default_factory=dict)
-    threads: int = 1
-
-    def __post_init__(self) -> None:
-        # Checked here, so that a caller learns of a bad option before it writes anything.
-        if self.workers is not None and self.workers < 1:
-            raise InputError(f"--workers: {self.workers} is not a positive number of processes")
-        cores = os.cpu_count() or 1
-        if not 1 <= self.threads <= cores:
-            raise InputError(f"--threads: {self.threads} is outside 1..{cores} (the cores of this machine)")
-        if self.timeout_s is not None and not self.timeout_s > 0:
-            raise InputError(f"--timeout: {self.timeout_s} is not a positive number of seconds")
 
 
 @dataclass(frozen=True)
@@ -174,42 +136,6 @@ def per_run_command() -> tuple[str, ...] | None:
     """The test replacement of the per-run command (``QUINOA_REPOSE_COMMAND``), else ``None``."""
     text = os.environ.get(COMMAND_ENV, "").strip()
     return tuple(shlex.split(text)) if text else None
-
-
-def parse_overrides(items: Iterable[str]) -> dict[str, float]:
-    """``KEY=VALUE`` settings for every row; keys from ``params.SETTINGS`` except ``seed``.
-
-    Parameters
-    ----------
-    items
-        The ``--set`` arguments.
-
-    Returns
-    -------
-    dict
-        Key to number (JSON syntax: ``5e6``, ``7000``).
-    """
-    out: dict[str, float] = {}
-    for item in items:
-        key, sep, text = item.partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise InputError(f"--set: {item!r} is not KEY=VALUE (e.g. max_time_s=20)")
-        if key in contract.FACTORS or key == "seed":
-            raise InputError(f"--set {key}: set by the design table, not for every row")
-        if key == "profile":
-            raise InputError("--set profile: use --profile")
-        if key not in contract.SETTINGS:
-            allowed = ", ".join(k for k in contract.SETTINGS if k != "seed")
-            raise InputError(f"--set {key}: unknown setting; allowed: {allowed}")
-        try:
-            value = json.loads(text)
-        except json.JSONDecodeError:
-            value = None
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise InputError(f"--set {key}: {text!r} is not a number")
-        out[key] = value
-    return out
 
 
 def load_design(
@@ -789,7 +715,13 @@ def summary(result: DesignResult, label: str) -> str:
     return text
 
 
-def run_options(args: Options) -> RunOptions:
-    """:class:`RunOptions` from the parsed options of the run options of ``python -m analysis run`` (:mod:`analysis.cli`)."""
-    return RunOptions(args.profile, args.workers, args.timeout, args.scheduler, parse_overrides(args.set),
-                      args.threads)
+def main(config: RunDesignConfig) -> int:
+    """``python -m analysis run``: run the design and print the summary; 1 if any row failed, 130 on Ctrl-C."""
+    try:
+        result = run_design(config.design, config.out, config.run)
+    except KeyboardInterrupt:
+        print("interrupted: the runs in flight were killed; run the same command again to resume", file=sys.stderr)
+        return 130
+    print(summary(result, str(config.out)))
+    print(f"responses: {config.out / RESPONSES}")
+    return 1 if result.failed else 0

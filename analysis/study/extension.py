@@ -55,8 +55,9 @@ from analysis.errors import InputError
 from analysis.fileio import atomic_write
 from analysis.measured import load_measured, lookup
 from analysis.paths import YADE_PYTHON, YADE_SCRIPTS
-from analysis.study import Options
 from analysis.study import driver
+from analysis.study.config import BenchConfig, DeriveConfig
+from analysis.study.model_error import measured_factors
 
 
 BENCH_SCRIPT = YADE_SCRIPTS / "bench_tests.py"
@@ -409,39 +410,29 @@ def bench_markdown(check: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _check_workers(workers: int) -> None:
-    if workers < 1:
-        raise InputError(f"--workers: {workers}; need at least 1")
-
-
-def check_main(args: Options, base_factors: dict[str, float]) -> int:
+def check_main(config: BenchConfig) -> int:
     """``model-error bench``: the bench tests of the measured and the extended model, ``bench.md``.
 
-    Parameters
-    ----------
-    args
-        ``results``, ``measured``, ``profile``, ``workers``.
-    base_factors
-        The measured variant's eight inputs.
+    The measured variant's eight inputs are :func:`analysis.study.model_error.measured_factors`
+    of ``config.measured``; the extended one's are ``model_error/extension.json``, if there.
 
     Returns
     -------
     int
         Exit status 0.
     """
-    _check_workers(args.workers)
-    path = args.results / "model_error" / "extension.json"
-    variants: dict[str, tuple[int, dict[str, float]]] = {"measured": (6, base_factors)}
+    path = config.results / "model_error" / "extension.json"
+    variants: dict[str, tuple[int, dict[str, float]]] = {"measured": (6, measured_factors(config.measured))}
     if path.exists():
         ext = json.loads(path.read_text(encoding="utf-8"))
         variants["extended"] = (int(ext["settings"].get("grain_spheres", 6)), dict(ext["factors"]))
-        if ext.get("derived_profile", args.profile) != args.profile:
+        if ext.get("derived_profile", config.profile) != config.profile:
             print(f"note: the extension was derived at the {ext['derived_profile']} profile, "
-                  f"this check runs at {args.profile}", file=sys.stderr)
+                  f"this check runs at {config.profile}", file=sys.stderr)
     else:
         print(f"note: {path} does not exist; only the measured variant is checked", file=sys.stderr)
-    check = bench_check(args.results, args.measured, args.profile, args.workers, variants)
-    folder = args.results / "model_error"
+    check = bench_check(config.results, config.measured, config.profile, config.workers, variants)
+    folder = config.results / "model_error"
     text = bench_markdown(check)
     atomic_write(folder / "bench.json", json.dumps(check, indent=1) + "\n")
     atomic_write(folder / "bench.md", text)
@@ -449,31 +440,20 @@ def check_main(args: Options, base_factors: dict[str, float]) -> int:
     return 0
 
 
-def main(args: Options, base_factors: dict[str, float]) -> int:
+def main(config: DeriveConfig) -> int:
     """``model-error derive``: write ``model_error/extension.json``.
 
-    Parameters
-    ----------
-    args
-        ``results``, ``measured``, ``spheres``, ``profile``, ``workers``.
-    base_factors
-        The eight inputs before inversion.
+    The eight inputs before inversion are :func:`analysis.study.model_error.measured_factors`
+    of ``config.measured``.
 
     Returns
     -------
     int
         Exit status 0.
-
-    Raises
-    ------
-    InputError
-        ``--spheres`` not an even integer in [6, 64], or ``--workers`` below 1.
     """
-    if not 6 <= args.spheres <= 64 or args.spheres % 2:
-        raise InputError(f"--spheres: {args.spheres}; allowed: even integers in [6, 64]")
-    _check_workers(args.workers)
-    ext = derive(args.results, args.measured, args.spheres, args.profile, args.workers, base_factors)
-    path = args.results / "model_error" / "extension.json"
+    ext = derive(config.results, config.measured, config.spheres, config.profile, config.workers,
+                 measured_factors(config.measured))
+    path = config.results / "model_error" / "extension.json"
     atomic_write(path, json.dumps(ext, indent=1) + "\n")
     for d in ext["derivation"]:
         if d["inverted"]:

@@ -10,10 +10,9 @@ groups is not seed noise of one of them):
 
 * ``profile``: the
   `fast` and `mid` profiles against the `paper` profile, paired by seed, at the design's low and
-  high points on the reduced heap, up to 25 seeds (``--seeds`` to change), with
-  ``--target-ci 1`` until each paired difference is known to +-1 deg (95 %): the
-  comparison that sets ``params.DEFAULT_PROFILE``.  Written to its own folder
-  (``--study profile --out results/profile_check --target-ci 1``): the other studies'
+  high points on the reduced heap, 25 seeds (``--seeds`` to change; the rule wants 24
+  pairs a point): the comparison that sets ``params.DEFAULT_PROFILE``.  Written to its own folder
+  (``--study profile --out results/profile_check``): the other studies'
   committed runs belong to older rolling models.
 * ``fixed_model``: the fixed model (every contact's rolling cap in every step,
   0.25 T_R, rest at 1e-3) against 0.20 T_R, EDEM's own-rotation rolling (``rolling_model``
@@ -282,8 +281,8 @@ def _pass_lines(share: pd.DataFrame) -> list[str]:
         return []
     parts = [f"{r['group']} at the {r['point']} point {100 * r['median']:.0f} % "
              f"({100 * r['min']:.0f}–{100 * r['max']:.0f} %, {r['n']} runs)" for _, r in share.iterrows()]
-    return ["Rolling pass (`rolling_fix_cpu_s` / `cpu_time_s` of each run, median and range; over every contact since "
-            "issue 32, over quinoa–PLA contacts before): "
+    return ["Rolling pass (`rolling_fix_cpu_s` / `cpu_time_s` of each run, median and range; over every contact under "
+            "EDEM's torque and the fixed spring, over quinoa–PLA contacts under the earlier springs): "
             + "; ".join(parts) + ".", ""]
 
 

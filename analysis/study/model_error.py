@@ -61,13 +61,13 @@ from scipy import stats
 from analysis import contract
 from analysis.errors import InputError
 from analysis.fileio import atomic_write
-from analysis.layout import MODEL_ERROR, RESPONSES
+from analysis.layout import MODEL_ERROR, MODEL_ERROR_SUMMARY, RESPONSES
 from analysis.measured import load_measured, lookup
 from analysis.paths import MEASURED_CSV
 from analysis.stats import designs
-from analysis.study import Options
 from analysis.study import driver
-from analysis.tables import read_table, require_columns
+from analysis.study.config import ModelErrorRunConfig, ModelErrorSummaryConfig
+from analysis.tables import jsonable, read_table, require_columns
 
 
 VARIANTS = ("measured", "extended", "shape_only", "inputs_only")
@@ -83,7 +83,7 @@ def folder(results: Path) -> Path:
 def variant_folder(results: Path, variant: str, heap: str = "full") -> Path:
     """Driver folder of one variant's runs on one heap."""
     if heap not in HEAPS:
-        raise InputError(f"--heap: {heap!r}; allowed: {', '.join(HEAPS)}")
+        raise InputError(f"`heap`: {heap!r}; allowed: {', '.join(HEAPS)}")
     return folder(results) / variant if heap == "full" else folder(results) / "reduced" / variant
 
 
@@ -129,22 +129,22 @@ def design(point: dict[str, float], seeds: int) -> pd.DataFrame:
     return designs.verification(factors, by_symbol, n_repeats=seeds, base_seed=BASE_SEED)
 
 
-def run_variant(variant: str, args: Options) -> int:
-    """Run (or resume) one variant; 0 when every run finished."""
-    point, settings, source = variant_inputs(variant, args.results, args.measured)
-    if args.heap == "reduced":
+def run_variant(config: ModelErrorRunConfig) -> int:
+    """``model-error run``: run (or resume) one variant; 0 when every run finished."""
+    variant = config.variant
+    point, settings, source = variant_inputs(variant, config.results, config.measured)
+    if config.heap == "reduced":
         settings = {**settings, **contract.REDUCED_HEAP}
-    options = driver.run_options(args)  # before anything is written: a bad option changes nothing
-    options = dataclasses.replace(options, overrides={**settings, **options.overrides})
-    out = variant_folder(args.results, variant, args.heap)
+    options = dataclasses.replace(config.run, overrides={**settings, **config.run.overrides})
+    out = variant_folder(config.results, variant, config.heap)
     out.mkdir(parents=True, exist_ok=True)
-    table = design(point, args.seeds)
+    table = design(point, config.seeds)
     table["run_id"] = [f"{variant}_{i + 1:02d}" for i in range(len(table))]
     table.to_csv(out / "design.csv", index=False, float_format="%.10g")
-    atomic_write(out / "variant.json", json.dumps({"variant": variant, "heap": args.heap, "source": source,
-                                                          "factors": point, "settings": options.overrides,
-                                                          "profile": options.profile}, indent=1))
-    label = f"model_error/{variant}" if args.heap == "full" else f"model_error/reduced/{variant}"
+    atomic_write(out / "variant.json", json.dumps({"variant": variant, "heap": config.heap, "source": source,
+                                                   "factors": point, "settings": options.overrides,
+                                                   "profile": options.profile}, indent=1))
+    label = f"model_error/{variant}" if config.heap == "full" else f"model_error/reduced/{variant}"
     result = driver.run_design(out / "design.csv", out, options, label=label)
     print(driver.summary(result, label))
     return 1 if result.failed else 0
@@ -339,3 +339,77 @@ def summarize(results: Path, target: float, measured: pd.DataFrame | None = None
     if reduced["variants"]:
         out["reduced"] = {"settings": contract.REDUCED_HEAP, **reduced}
     return out
+
+
+def _spread(variant: dict[str, Any]) -> str:
+    """A variant's run-to-run sd [deg] as text; '–' for a single run."""
+    sd = variant["sd_deg"]
+    return f"{sd:.2f}" if math.isfinite(sd) else "–"
+
+
+def _pooled_words(pooled: dict[str, Any]) -> str:
+    """A :func:`pooled_shift` result in words."""
+    lo, hi = pooled["mean_shift_ci95_deg"]
+    return (f"pooled variance (sd {pooled['sd_deg']:.2f} deg, {pooled['df']} df): shift "
+            f"{pooled['mean_shift_deg']:+.2f} deg, 95 % CI [{lo:+.2f}, {hi:+.2f}], p = {pooled['p']:.3g}")
+
+
+def _shift(gain: dict[str, Any]) -> str:
+    """The extended-minus-measured shift of the mean angle, with its Welch interval, in words."""
+    lo, hi = gain["mean_shift_ci95_deg"]
+    return (f"shift {gain['mean_shift_deg']:+.2f} deg, 95 % CI [{lo:+.2f}, {hi:+.2f}], "
+            f"Welch p = {gain['welch_p']:.3g}")
+
+
+def summary_lines(s: dict[str, Any], results: Path) -> list[str]:
+    """A :func:`summarize` result as the lines ``model-error summary`` prints."""
+    lines = []
+    if not s["variants"] and not s.get("reduced"):
+        lines.append(f"no variant has finished runs under {folder(results)} "
+                     "(python -m analysis model-error run VARIANT first)")
+    for name, v in s["variants"].items():
+        lines.append(f"{name:9s} angle {v['mean_deg']:.2f} ± {_spread(v)} deg (n = {v['n']}), "
+                     f"error {v['error_deg']:+.2f} deg ({v['error_pct']:+.1f} %)")
+    if "gain" in s:
+        g = s["gain"]
+        lines.append(f"gain: |error| {g['abs_error_before_deg']:.2f} -> {g['abs_error_after_deg']:.2f} deg")
+    elif "gain_provisional" in s:
+        g = s["gain_provisional"]
+        lines.append(f"gain so far ({g['n_measured']} and {g['n_extended']} runs, no Welch interval before 2 each): "
+                     f"|error| {g['abs_error_before_deg']:.2f} -> {g['abs_error_after_deg']:.2f} deg, "
+                     f"shift {g['mean_shift_deg']:+.2f} deg")
+    pooled = (s.get("gain") or s.get("gain_provisional") or {}).get("pooled")
+    if pooled:
+        lines.append(f"gain, {_pooled_words(pooled)}")
+    flank = (s.get("gain") or {}).get("flanks")
+    if flank:
+        lines.append(f"flanks' line fit: {_shift(flank)}; {_pooled_words(flank['pooled'])}")
+    for name, g in s.get("shifts", {}).items():
+        lines.append(f"{name} against measured: {_shift(g)}")
+    reduced = s.get("reduced", {})
+    for name, v in reduced.get("variants", {}).items():
+        lines.append(f"reduced heap: {name:11s} angle {v['mean_deg']:.2f} ± {_spread(v)} deg (n = {v['n']})")
+    for name, g in reduced.get("shifts", {}).items():
+        lines.append(f"reduced heap: {name} against measured: {_shift(g)}")
+    for heap, where in ((s, ""), (reduced, "reduced heap: ")):
+        for term, t in heap.get("parts", {}).get("terms", {}).items():
+            lines.append(f"{where}2 x 2 term {term}: {t['effect_deg']:+.2f} deg, 95 % CI [{t['ci95_deg'][0]:+.2f}, "
+                         f"{t['ci95_deg'][1]:+.2f}], p = {t['p_value']:.3g}")
+    return lines
+
+
+def summary_main(config: ModelErrorSummaryConfig) -> int:
+    """``model-error summary``: write ``model_error/summary.json`` and print it (as JSON with ``as_json``)."""
+    measured = load_measured(config.measured)
+    s = summarize(config.results, lookup(measured, "repose_angle"), measured)
+    path = folder(config.results) / MODEL_ERROR_SUMMARY
+    path.parent.mkdir(parents=True, exist_ok=True)
+    # strict JSON: the sd and interval of a single run are null, not NaN
+    text = json.dumps(jsonable(s), indent=1, allow_nan=False)
+    atomic_write(path, text)
+    if config.as_json:
+        print(text)
+        return 0
+    for line in summary_lines(s, config.results):
+        print(line)
+    return 0

@@ -27,10 +27,9 @@ from analysis.errors import InputError
 from analysis.layout import DECISIONS_JSON, DESIGN_CSV, FIGURES, STAGE_ANALYSIS
 from analysis.stats import rsm
 from analysis.stats.designs import box_behnken
-from analysis.study import Options
-from analysis.study.stages.common import (announce, decision, parse_reference, read_csv, read_json,
-                                          run_stage_design, stage_dir, target_of, write_json)
-from analysis.tables import parse_assignments
+from analysis.study.config import BbdConfig
+from analysis.study.stages.common import (announce, decision, read_csv, read_json, run_stage_design, stage_dir,
+                                          write_json)
 
 
 def levels(steepest: dict, path: pd.DataFrame, automatic: bool) -> tuple[list[str], np.ndarray, np.ndarray, dict]:
@@ -90,7 +89,7 @@ def reduction(full: rsm.ModelFit, reduced: rsm.ModelFit, alpha: float) -> dict:
 
 def choose_optimum(analysis: dict, reduced: rsm.ModelFit, override: dict[str, float] | None,
                    target: float) -> dict:
-    """The decision on the calibrated point: the rule's solution or ``--optimum``."""
+    """The decision on the calibrated point: the rule's solution or the configuration's ``optimum``."""
     symbols = list(reduced.coding.symbols)
     point = ",".join(f"{s}=VALUE" for s in symbols)
     flag = f"--optimum {point} (or --rule reference --reference {point})"
@@ -110,7 +109,7 @@ def choose_optimum(analysis: dict, reduced: rsm.ModelFit, override: dict[str, fl
                  target_reached=o["target_reached"], coded=o["coded"])
         return d
     if sorted(override) != sorted(symbols):
-        raise InputError(f"--optimum: give exactly one value per factor ({', '.join(symbols)})")
+        raise InputError(f"`optimum`: give exactly one value per factor ({', '.join(symbols)})")
     x = reduced.coding.code(np.array([override[s] for s in symbols]))
     pred = float(reduced.predict(x)[0])
     pi = reduced.prediction_interval(x)
@@ -122,27 +121,25 @@ def choose_optimum(analysis: dict, reduced: rsm.ModelFit, override: dict[str, fl
     return d
 
 
-def main(args: Options) -> int:
+def main(config: BbdConfig) -> int:
     """Run the Box-Behnken design, fit, reduce and solve for the target."""
-    target = target_of(args)
-    reference = parse_reference(args.rule, args.reference)
-    override = parse_assignments(args.optimum, "--optimum") if args.optimum else None
-    steep_dir = stage_dir(args.results, "steepest")
+    target = config.target_deg()
+    steep_dir = stage_dir(config.results, "steepest")
     steepest = read_json(steep_dir / STAGE_ANALYSIS["steepest"], "steepest")
     automatic = read_json(steep_dir / DECISIONS_JSON, "steepest")["best_step"]["automatic"]
     symbols, low, high, lev = levels(steepest, read_csv(steep_dir / DESIGN_CSV, "steepest"), automatic)
     announce("bbd", "levels", lev)
     factors = contract.factors()
-    table = box_behnken(factors, symbols, low, high, args.centre, args.base_seed)
-    responses = run_stage_design("bbd", table, args)
-    analysis = rsm.analyse(responses, RESPONSE, symbols, args.reduce_alpha, target, reference, factors)
+    table = box_behnken(factors, symbols, low, high, config.centre, config.base_seed)
+    responses = run_stage_design("bbd", table, config)
+    analysis = rsm.analyse(responses, RESPONSE, symbols, config.reduce_alpha, target, config.reference, factors)
     full = rsm.fit_table(responses, RESPONSE, symbols, factors)
-    reduced = rsm.backward_eliminate(full, args.reduce_alpha)
-    red = reduction(full, reduced, args.reduce_alpha)
+    reduced = rsm.backward_eliminate(full, config.reduce_alpha)
+    red = reduction(full, reduced, config.reduce_alpha)
     announce("bbd", "reduced model", red)
-    opt = choose_optimum(analysis, reduced, override, target)
+    opt = choose_optimum(analysis, reduced, config.optimum, target)
     announce("bbd", "calibrated point", opt)
-    folder = stage_dir(args.results, "bbd")
+    folder = stage_dir(config.results, "bbd")
     analysis["parameters"] = {s: factors.at[s, "name"] for s in symbols}
     write_json(folder / STAGE_ANALYSIS["bbd"], analysis)
     write_json(folder / DECISIONS_JSON, {"levels": lev, "reduced_model": red, "optimum": opt})

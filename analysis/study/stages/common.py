@@ -17,26 +17,17 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from analysis.contract import measured_angle
 from analysis.errors import InputError
 from analysis.fileio import write_if_changed
-from analysis.layout import DESIGN_CSV, STAGE_JSON, STAGES, stage_dir  # STAGES: analysis.cli reads it here
+from analysis.layout import DESIGN_CSV, STAGE_JSON, stage_dir
 from analysis.provenance import provenance
-from analysis.study import Options
 from analysis.study import driver
-from analysis.tables import jsonable, parse_assignments
-
-
-BASE_SEED = 20240501  # the base seed of the committed doe_tables/ designs
+from analysis.study.config import StageConfig
+from analysis.tables import jsonable
 
 
 class StageFailed(Exception):
     """Runs of the stage failed: the stage stops (exit status 1) and names them."""
-
-
-def target_of(args: Options) -> float:
-    """``--target`` or the measured angle."""
-    return measured_angle() if args.target is None else float(args.target)
 
 
 def write_text(path: Path, text: str) -> None:
@@ -76,7 +67,7 @@ def announce(stage: str, name: str, d: dict[str, Any]) -> None:
           f"    to override: {d['override']}")
 
 
-def run_stage_design(stage: str, table: pd.DataFrame, args: Options,
+def run_stage_design(stage: str, table: pd.DataFrame, config: StageConfig,
                      require_all: bool = True) -> pd.DataFrame:
     """Write the stage's design, run it with the driver, return ``responses.csv``.
 
@@ -86,8 +77,8 @@ def run_stage_design(stage: str, table: pd.DataFrame, args: Options,
         Stage name (the folder under ``--results``).
     table
         The design table.
-    args
-        The stage's parsed options (:mod:`analysis.cli`): ``results``, ``base_seed`` and the run options.
+    config
+        The stage's configuration: ``results``, ``base_seed`` and the run options.
     require_all
         Raise :class:`StageFailed` if any run failed (otherwise the caller decides).
 
@@ -96,8 +87,8 @@ def run_stage_design(stage: str, table: pd.DataFrame, args: Options,
     pandas.DataFrame
         The design joined with the responses.
     """
-    options = driver.run_options(args)  # before the design is written: a bad option changes nothing
-    folder = stage_dir(args.results, stage)
+    options = config.run
+    folder = stage_dir(config.results, stage)
     design = folder / DESIGN_CSV
     write_text(design, table.to_csv(index=False, float_format="%.10g"))  # designs.write_table's format
     print(f"[{stage}] {len(table)} runs in {folder} (profile {options.profile})", flush=True)
@@ -105,7 +96,7 @@ def run_stage_design(stage: str, table: pd.DataFrame, args: Options,
     print(f"[{stage}] " + driver.summary(result, "runs"), flush=True)
     write_json(folder / STAGE_JSON, {
         "stage": stage, "profile": options.profile, "overrides": options.overrides,
-        "base_seed": args.base_seed, "runs": len(table), "failed": result.failed,
+        "base_seed": config.base_seed, "runs": len(table), "failed": result.failed,
         "wall_time_s_total": float(np.nansum(pd.to_numeric(result.responses["wall_time_s"], errors="coerce"))),
         "provenance": provenance(),  # the commit that ran the stage (runs record their own in result.json)
     })
@@ -119,30 +110,3 @@ def run_stage_design(stage: str, table: pd.DataFrame, args: Options,
 def ok_rows(responses: pd.DataFrame) -> pd.DataFrame:
     """The rows whose run finished with status ok."""
     return responses[responses["status"] == "ok"].reset_index(drop=True)
-
-
-def parse_reference(rule: str, reference: str | None) -> dict[str, float] | None:
-    """The reference point of ``--rule reference`` (checked against the rule).
-
-    Parameters
-    ----------
-    rule
-        ``centre`` or ``reference`` (which point of the target surface :func:`analysis.stats.rsm.solve_target` picks).
-    reference
-        ``SYMBOL=VALUE,...`` in actual units, or ``None``.
-
-    Returns
-    -------
-    dict or None
-        Symbol to value; ``None`` without a reference.
-
-    Raises
-    ------
-    InputError
-        ``reference`` rule without a point, or a point with the ``centre`` rule.
-    """
-    if rule == "reference" and not reference:
-        raise InputError("--rule reference needs --reference SYMBOL=VALUE,...")
-    if rule == "centre" and reference:
-        raise InputError("--reference is only used with --rule reference")
-    return parse_assignments(reference, "--reference") if reference else None

@@ -21,9 +21,8 @@ from analysis.errors import InputError
 from analysis.layout import DECISIONS_JSON, FIGURES, STAGE_ANALYSIS
 from analysis.stats import screening
 from analysis.stats.designs import plackett_burman
-from analysis.study import Options
+from analysis.study.config import PbConfig
 from analysis.study.stages.common import announce, decision, run_stage_design, stage_dir, write_json, write_text
-from analysis.tables import parse_list
 
 
 MIN_FACTORS = 3  # a Box-Behnken design needs at least 3 factors
@@ -37,7 +36,7 @@ def choose_significant(result: dict, override: list[str] | None, factors: list[s
     result
         :func:`analysis.stats.screening.screen` result.
     override
-        ``--significant`` (``None``: decide automatically).
+        The configuration's ``significant`` (``None``: decide automatically).
     factors
         The screened factors.
 
@@ -52,10 +51,10 @@ def choose_significant(result: dict, override: list[str] | None, factors: list[s
     if override is not None:
         unknown = [s for s in override if s not in factors]
         if unknown:
-            raise InputError(f"--significant: {', '.join(unknown)} not among the screened factors "
+            raise InputError(f"`significant`: {', '.join(unknown)} not among the screened factors "
                              f"({', '.join(factors)})")
         if len(override) < MIN_FACTORS:
-            raise InputError(f"--significant: a Box-Behnken design needs at least {MIN_FACTORS} factors")
+            raise InputError(f"`significant`: a Box-Behnken design needs at least {MIN_FACTORS} factors")
         return decision(sorted(override), "given on the command line", flag, automatic=False)
 
     def p(s: str) -> str:
@@ -73,16 +72,16 @@ def choose_significant(result: dict, override: list[str] | None, factors: list[s
     return decision(sorted(chosen), reason, flag, automatic=True)
 
 
-def main(args: Options) -> int:
+def main(config: PbConfig) -> int:
     """Run and screen the PB design; decide the significant factors."""
     factors = contract.factors()
-    symbols = parse_list(args.factors, "--factors") if args.factors else list(factors.index)
-    dummies = parse_list(args.dummies, "--dummies")
-    override = parse_list(args.significant, "--significant") if args.significant else None
-    table = plackett_burman(factors, symbols, dummies, args.centre, args.base_seed, args.matrix)
-    responses = run_stage_design("pb", table, args)
-    result = screening.screen(responses, RESPONSE, symbols, dummies, args.screen_alpha)
-    folder = stage_dir(args.results, "pb")
+    symbols = list(config.factors) if config.factors else list(factors.index)  # none given: all
+    dummies = list(config.dummies)
+    override = list(config.significant) if config.significant else None  # none given: decided here
+    table = plackett_burman(factors, symbols, dummies, config.centre, config.base_seed, config.matrix)
+    responses = run_stage_design("pb", table, config)
+    result = screening.screen(responses, RESPONSE, symbols, dummies, config.screen_alpha)
+    folder = stage_dir(config.results, "pb")
     write_json(folder / STAGE_ANALYSIS["pb"], result)
     effects = screening.effects_table(result)
     effects.insert(1, "parameter", [factors.at[s, "name"] for s in effects["symbol"]])

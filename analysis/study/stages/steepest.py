@@ -28,9 +28,9 @@ from analysis.contract import RESPONSE
 from analysis.errors import InputError
 from analysis.layout import DECISIONS_JSON, FIGURES, STAGE_ANALYSIS
 from analysis.stats.designs import steepest_ascent
-from analysis.study import Options
-from analysis.study.stages.common import StageFailed, announce, decision, ok_rows, read_json, run_stage_design, stage_dir, target_of, write_json
-from analysis.tables import parse_assignments
+from analysis.study.config import SteepestConfig
+from analysis.study.stages.common import (StageFailed, announce, decision, ok_rows, read_json, run_stage_design,
+                                          stage_dir, write_json)
 
 
 def path_ends(factors: pd.DataFrame, symbols: list[str], effects: dict, start_over: dict[str, float],
@@ -46,17 +46,17 @@ def path_ends(factors: pd.DataFrame, symbols: list[str], effects: dict, start_ov
     effects
         Screening effects by symbol (``effect`` in degrees).
     start_over, end_over
-        ``--start``/``--end`` values by symbol.
+        The configuration's ``start`` and ``end``: actual values by symbol.
 
     Returns
     -------
     tuple
         start, end (one value per symbol) and the decision.
     """
-    for opt, given in (("--start", start_over), ("--end", end_over)):
+    for name, given in (("start", start_over), ("end", end_over)):
         extra = [s for s in given if s not in symbols]
         if extra:
-            raise InputError(f"{opt}: {', '.join(extra)} not on the path ({', '.join(symbols)})")
+            raise InputError(f"`{name}`: {', '.join(extra)} not on the path ({', '.join(symbols)})")
     start, end, why = [], [], []
     for s in symbols:
         lo, hi = factors.at[s, "low"], factors.at[s, "high"]
@@ -83,41 +83,37 @@ def choose_step(steps: np.ndarray, rel: np.ndarray, failed: list[int], override:
     if override is not None:
         if override not in set(steps.astype(int)):
             done = ", ".join(map(str, steps.astype(int)))
-            raise InputError(f"--best-step: {override} is not a finished step ({done})")
+            raise InputError(f"`best_step`: {override} is not a finished step ({done})")
         return decision(override, f"given on the command line; relative errors {table}{skipped}",
                         "--best-step K", automatic=False)
     best = int(steps[int(np.argmin(rel))])
     return decision(best, f"lowest relative error to the target: {table}{skipped}", "--best-step K", automatic=True)
 
 
-def main(args: Options) -> int:
+def main(config: SteepestConfig) -> int:
     """Run the path and choose its best step."""
-    target = target_of(args)
-    pb = stage_dir(args.results, "pb")
+    target = config.target_deg()
+    pb = stage_dir(config.results, "pb")
     symbols = read_json(pb / DECISIONS_JSON, "pb")["significant"]["value"]
     effects = read_json(pb / STAGE_ANALYSIS["pb"], "pb")["effects"]
     factors = contract.factors()
-    if args.steps < 2:
-        raise InputError("--steps: a path needs at least 2 steps")
-    start, end, path = path_ends(factors, symbols, effects,
-                                 parse_assignments(args.start, "--start") if args.start else {},
-                                 parse_assignments(args.end, "--end") if args.end else {})
+    start, end, path = path_ends(factors, symbols, effects, dict(config.start), dict(config.end))
     announce("steepest", "path", path)
-    increment = (end - start) / (args.steps - 1)
-    table = steepest_ascent(factors, symbols, start, args.steps, step=increment, base_seed=args.base_seed)
-    responses = run_stage_design("steepest", table, args, require_all=False)
+    increment = (end - start) / (config.steps - 1)
+    table = steepest_ascent(factors, symbols, start, config.steps, step=increment, base_seed=config.base_seed)
+    responses = run_stage_design("steepest", table, config, require_all=False)
     ok = ok_rows(responses)
     if ok.empty:
         raise StageFailed("steepest: every step failed; see the driver.log of each run")
     rel = 100 * np.abs(ok[RESPONSE].to_numpy(float) - target) / target
     failed = [int(k) for k in responses.loc[responses["status"] != "ok", "step"]]
-    best = choose_step(ok["step"].to_numpy(), rel, failed, args.best_step)
+    best = choose_step(ok["step"].to_numpy(), rel, failed, config.best_step)
     announce("steepest", "best step", best)
-    folder = stage_dir(args.results, "steepest")
+    folder = stage_dir(config.results, "steepest")
     write_json(folder / STAGE_ANALYSIS["steepest"], {
         "factors": symbols, "parameters": [factors.at[s, "name"] for s in symbols],
         "start": dict(zip(symbols, start)), "end": dict(zip(symbols, end)),
-        "increment": dict(zip(symbols, increment)), "steps": args.steps, "target": target,
+        "increment": dict(zip(symbols, increment)), "steps": config.steps, "target": target,
         "relative_error_pct": {int(k): r for k, r in zip(ok["step"], rel)}, "failed_steps": failed,
         "best_step": best["value"],
     })

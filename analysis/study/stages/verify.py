@@ -28,8 +28,8 @@ from analysis.contract import RESPONSE
 from analysis.layout import DECISIONS_JSON, FIGURES, STAGE_ANALYSIS
 from analysis.stats import verification
 from analysis.stats.designs import verification as verification_design
-from analysis.study import Options
-from analysis.study.stages.common import read_json, run_stage_design, stage_dir, target_of, write_json
+from analysis.study.config import VerifyStageConfig
+from analysis.study.stages.common import read_json, run_stage_design, stage_dir, write_json
 
 
 def predicted_vs_simulated(angles: np.ndarray, run_ids: list[str], predicted: float, interval: list[float],
@@ -68,16 +68,16 @@ def predicted_vs_simulated(angles: np.ndarray, run_ids: list[str], predicted: fl
     return figures.save_figure(fig, out)
 
 
-def main(args: Options) -> int:
+def main(config: VerifyStageConfig) -> int:
     """Run the repeats and compare them with the target."""
-    target = target_of(args)
-    optimum = read_json(stage_dir(args.results, "bbd") / DECISIONS_JSON, "bbd")["optimum"]
-    table = verification_design(contract.factors(), optimum["value"], args.repeats, args.base_seed)
-    responses = run_stage_design("verify", table, args)
-    result = verification.verify(responses, RESPONSE, target, args.alpha)
+    target = config.target_deg()
+    optimum = read_json(stage_dir(config.results, "bbd") / DECISIONS_JSON, "bbd")["optimum"]
+    table = verification_design(contract.factors(), optimum["value"], config.repeats, config.base_seed)
+    responses = run_stage_design("verify", table, config)
+    result = verification.verify(responses, RESPONSE, target, config.alpha)
     result.update(point=optimum["value"], predicted=optimum["predicted"],
                   prediction_interval=optimum["prediction_interval"])
-    folder = stage_dir(args.results, "verify")
+    folder = stage_dir(config.results, "verify")
     write_json(folder / STAGE_ANALYSIS["verify"], result)
     print(f"[verify] mean {result['mean']:.3f} deg vs target {target:g}: mean relative error "
           f"{result['mean_relative_error_pct']:.2f} %, t-test p = {result['t_test_p']:.3g}")
