@@ -26,7 +26,10 @@ An import is an ``import`` statement (a relative one resolved against the module
 or ``importlib.import_module`` / ``__import__`` of a literal name; a computed name is refused,
 since the guard could not read it. A file write is ``open`` (also ``Path.open``, ``os.open``,
 ``gzip.open``, ...) with a write mode, ``write_text``, ``mkdir``, ``unlink``, ``shutil``'s copies,
-moves and removals, ``os.replace`` and its kin, numpy's ``save``/``savez``/``savetxt``/``tofile``,
+moves and removals, ``os.replace`` and its kin, ``Path.rename``/``Path.replace`` (a method of
+that name given one non-literal target and nothing else: ``str.replace`` takes two,
+``Series.rename("name")`` a literal), ``zipfile.ZipFile``
+with a write mode, numpy's ``save``/``savez``/``savetxt``/``tofile``,
 pandas' ``to_csv`` and kin given a path, ``savefig`` and the project's atomic writers.
 
 The data folders (``results/``, ``doe_tables/``) hold no ``.py`` or ``.sh`` file: a results
@@ -74,6 +77,11 @@ PANDAS_WRITERS = {"to_csv", "to_json", "to_excel", "to_parquet", "to_pickle", "t
 PANDAS_PATH_ARGS = {"path_or_buf", "path", "buf", "excel_writer"}
 # ``open`` functions whose mode is their second argument (``Path.open``'s is its first).
 MODULE_OPENS = {"open", "io.open", "codecs.open", "gzip.open", "bz2.open", "lzma.open", "tarfile.open"}
+# Methods that move a file when given one target alone (``Path.rename(t)``, ``Path.replace(t)``);
+# ``str.replace(a, b)``, pandas' ``rename(columns=...)`` and ``rename("name")`` are left alone.
+PATH_MOVERS = {"rename", "replace"}
+# Archives opened by their class, the mode their second argument.
+ARCHIVE_OPENS = {"zipfile.ZipFile", "zipfile.PyZipFile"}
 OS_WRITE_FLAGS = {"O_WRONLY", "O_RDWR", "O_CREAT", "O_APPEND", "O_TRUNC"}
 # Data folders: no code in them.
 DATA_FOLDERS = (RESULTS, DOE_TABLES)
@@ -240,6 +248,10 @@ def _writes_a_file(node: ast.AST, aliases: dict[str, str]) -> bool:
         return True
     if name in PANDAS_WRITERS:
         return bool(node.args) or any(k.arg in PANDAS_PATH_ARGS for k in node.keywords)
+    if name in PATH_MOVERS and isinstance(node.func, ast.Attribute) and len(node.args) == 1 and not node.keywords:
+        return _literal(node.args[0]) is None  # a target path, not pandas' ``Series.rename("name")``
+    if qualified in ARCHIVE_OPENS:
+        return _write_mode(_arg(node, 1, "mode"))
     if qualified == "os.open":
         flags = _arg(node, 1, "flags")
         return flags is not None and any(isinstance(n, ast.Attribute) and n.attr in OS_WRITE_FLAGS
@@ -408,6 +420,11 @@ def test_code_in_a_data_folder_is_found(tmp_path: Path) -> None:
     ("analysis/stats/bad.py", "from shutil import copy as cp\ndef f(a, b):\n    cp(a, b)\n", "stats writes a file"),
     ("analysis/stats/bad.py", "import os\ndef f(a, b):\n    os.replace(a, b)\n", "stats writes a file"),
     ("analysis/stats/bad.py", "def f(p):\n    p.unlink()\n", "stats writes a file"),
+    ("analysis/stats/bad.py", "def f(p, q):\n    p.rename(q)\n", "stats writes a file"),
+    ("analysis/stats/bad.py", "def f(p, q):\n    p.replace(q)\n", "stats writes a file"),
+    ("analysis/stats/bad.py", "import zipfile\ndef f(p):\n    zipfile.ZipFile(p, 'w')\n", "stats writes a file"),
+    ("analysis/stats/bad.py", "from zipfile import ZipFile\ndef f(p):\n    ZipFile(p, mode='a')\n",
+     "stats writes a file"),
     ("analysis/stats/bad.py", "import numpy as np\ndef f(p, x):\n    np.save(p, x)\n", "stats writes a file"),
     ("analysis/stats/bad.py", "import numpy\ndef f(p, x):\n    numpy.savez(p, x=x)\n", "stats writes a file"),
     ("analysis/stats/bad.py", "from numpy import save\ndef f(p, x):\n    save(p, x)\n", "stats writes a file"),
@@ -469,6 +486,9 @@ def test_a_module_against_the_layers_is_named(rel: str, source: str, said: str) 
     ("analysis/study/ok.py", "import shutil\nimport numpy as np\ndef f(a, b, x):\n    shutil.copy(a, b)\n"
                              "    np.save(b, x)\n"),
     ("analysis/contract.py", "import importlib.util\nimportlib.util.spec_from_file_location('p', 'x.py')\n"),
+    ("analysis/stats/ok.py", "def f(t, df, s):\n    return t.replace(':', '-'), df.rename(columns={'a': 'b'}), "
+                             "s.rename('x')\n"),
+    ("analysis/stats/ok.py", "import zipfile\ndef f(p):\n    return zipfile.ZipFile(p).namelist()\n"),
     ("analysis/fileio.py", "import os\ndef f(tmp, p):\n    tmp.write_text('x')\n    os.replace(tmp, p)\n"),
     ("tests/test_ok.py", "from analysis.contract import params, yade_module\nH = yade_module('heapmeasure')\n"),
     ("tests/test_ok.py", "S = 'import sys  # noqa: E402'\n"),
