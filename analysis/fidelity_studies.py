@@ -19,11 +19,18 @@ import pandas as pd
 from analysis import contract
 from analysis.mdtable import fmt, md_table, num
 
-__all__ = ["Study", "STUDIES", "TOLERANCE_DEG", "MIN_PAIRS", "REDUCED", "SPRING", "FUNNEL_EMPTY", "modulus", "choose_profile", "paired_text",
+__all__ = ["Study", "STUDIES", "TOLERANCE_DEG", "MIN_PAIRS", "REDUCED", "PROFILE_HEAP", "SPRING", "FUNNEL_EMPTY", "modulus", "choose_profile", "paired_text",
            "decision_text", "comparison_lines", "RUN_COLUMNS", "COUNT_COLUMNS", "run_rows"]
 
 
 REDUCED = contract.REDUCED_HEAP
+# The profile comparison's heap: the reduced one with the outlet 12 mm above the chassis, not 10.
+# Under EDEM's torque the high point's heap reached a 10 mm outlet (heap 9.8 mm on average,
+# up to 10.8 mm, at `fast`): the funnel then stood on the apex, the reading was the outlet's
+# (atan(10/10) = 45 deg, up to 47 deg) and grains left in the outlet held runs to max_time_s.
+# At 12 mm (a cap of atan(1.2) = 50 deg) the heap stands free; outlet_height.md in the study's
+# folder compares the two (benchmarks/outlet_height.py).
+PROFILE_HEAP = REDUCED | {"outlet_height": 0.012}
 PLA_PER_QUINOA = 2350.0 / 390.0  # Table 1
 # The relative-rotation spring of the fixed model: every contact capped in every step.
 SPRING = {"rolling_model": 0, "rolling_fix_period": 1}
@@ -55,7 +62,7 @@ STUDIES: dict[str, Study] = {
     # Group names are profile names (choose_profile picks one); the settings over `fast` are that profile's moduli.
     "profile": Study("`fast` and `mid` against `paper` (reduced heap), paired by seed",
                      {"fast": {}, "mid": {k: contract.PROFILES["mid"][k] for k in ("young_quinoa", "young_pla")},
-                      "paper": modulus(390e6)}, "paper", ("low", "high"), 25, base=REDUCED),
+                      "paper": modulus(390e6)}, "paper", ("low", "high"), 25, base=PROFILE_HEAP),
     # The fixed model (quinoa-quinoa rolling capped at zero normal force, 0.25 T_R) against
     # the choices it could make instead; the reference is the study's model.
     # Its rolling settings are spelled out: the study's model has since become EDEM's (rolling_model 2).
