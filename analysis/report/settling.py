@@ -107,6 +107,9 @@ def settling_section(results: Path) -> list[str]:
                                      zip(table["wall_saved_median"], table["wall_saved_min"])]})
     return ["Settling (`trace.csv` of each run, `analysis/report/settling.py`): had a run stopped at the first "
             "trace row (every 0.02 s) after feeding with its kinetic energy under a looser threshold than the "
-            "1e-4 it stops at, its reading would have changed by the amounts below, against the wall time "
-            "saved. A looser stop is safe only where the largest change is small beside the seed-to-seed spread.",
+            "one it stops at (`ke_threshold`: 1e-4 in `profile_check_old_model` and the first "
+            "`calibrated_point` runs, 1e-3 since; a stop at or below a run's own falls in its last rest "
+            "window or never), its reading would have changed by the amounts below, against the wall time "
+            "saved. A looser stop is safe only where the largest change is small beside the seed-to-seed "
+            "spread.",
             "", md_table(tab)]

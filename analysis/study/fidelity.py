@@ -205,12 +205,12 @@ def compare(runs: pd.DataFrame) -> pd.DataFrame:
             for reading, key in (("angle_height_deg", "diff"), ("angle_top5_deg", "diff_top5"),
                                  ("angle_profile_deg", "diff_profile")):
                 if reading in g and reading in ref:
-                    row[f"{key}_deg"], row[f"{key}_ci95_deg"] = _paired(g[reading], ref[reading])
+                    row[f"{key}_deg"], row[f"{key}_ci95_deg"] = paired_difference(g[reading], ref[reading])
             out.append(row)
     return pd.DataFrame(out)
 
 
-def _paired(a: pd.Series, ref: pd.Series) -> tuple[float, float]:
+def paired_difference(a: pd.Series, ref: pd.Series) -> tuple[float, float]:
     """Mean of the seed-paired differences ``a - ref`` and its 95 % half width (t; NaN below 2 pairs)."""
     pairs = (a - ref).dropna()
     half = (stats.t.ppf(0.975, len(pairs) - 1) * pairs.std(ddof=1) / np.sqrt(len(pairs))
