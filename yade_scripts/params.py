@@ -158,7 +158,8 @@ _PAPER: dict[str, Any] = {
     # wall saved 10.4 % / 5.8 %. `.venv/bin/python benchmarks/rest_threshold.py` (results/rest_threshold/).
     "ke_threshold": 1e-3,
     "rest_window_s": 0.05,
-    # One to five grains lodged on the funnel wall held 7 of 24 reduced `fast` runs at the high point
+    # One to five grains left above the outlet (most on the apex of a heap as high as the 10 mm outlet)
+    # held 7 of 24 reduced `fast` runs at the high point
     # 0.6-6.2 s past the heap's rest while it crept or a last grain landed on the apex (apex at the
     # 1 % stop minus final -0.46..+3.34 deg): results/rest_threshold/funnel_left.md.
     "funnel_left_fraction": 0.01,
