@@ -51,6 +51,9 @@ class Study:
     seeds: int
     base: dict[str, Any] = field(default_factory=dict)
     profile: str | None = "fast"  # None: the study's default, ``params.DEFAULT_PROFILE``
+    # Groups of committed runs made under an earlier model: tabulated beside the others, never run
+    # (their settings are not this code's, so the driver would set them aside and run them again).
+    kept: tuple[str, ...] = ()
 
 
 def modulus(e_quinoa: float) -> dict[str, float]:
@@ -91,9 +94,13 @@ STUDIES: dict[str, Study] = {
     "paper_point": Study("seed-to-seed spread at the paper's calibrated point (full size), beside "
                          "the full `paper`-profile run of results/paper_full",
                          {"fast": {}}, "fast", ("paper",), 4),
-    "calibrated": Study("four seeds at full size at the paper's calibrated point under the study's default "
-                        "profile: the run cost and run-to-run spread the full study is planned from",
-                        {"default": {}}, "default", ("paper",), 4, profile=None),
+    # The proof runs of the final model, paired by seed with the two full-size runs of the
+    # model before the quinoa-quinoa fix (`mid`, 0.20 T_R, rest at 1e-4, the capped spring).
+    "calibrated": Study("the final model at full size at the paper's calibrated point under the study's default "
+                        "profile, paired by seed with the old model's runs: the run cost and run-to-run spread "
+                        "the full study is planned from",
+                        {"old_model": {}, "default": {}}, "old_model", ("paper",), 2, profile=None,
+                        kept=("old_model",)),
     "full_heap": Study("feed stopped when the heap is full (full size)",
                        {"fed6000": {"full_heap_ratio": 0.0, "n_grains": 6000}, "full_stop": {}},
                        "fed6000", ("high",), 2),
@@ -241,7 +248,7 @@ def _largest_difference(sub: pd.DataFrame, reference: str | None) -> str:
 
 
 RUN_COLUMNS: dict[str, str] = {
-    "run_id": "run", "profile": "profile", "angle_height_deg": "apex angle [deg]",
+    "run_id": "run", "group": "group", "profile": "profile", "angle_height_deg": "apex angle [deg]",
     "angle_top5_deg": "top-5 angle [deg]", "angle_profile_deg": "flank angle [deg]",
     "grains_on_chassis": "grains on chassis", "simulated_time_s": "simulated [s]", "steps": "steps",
     "wall_time_s": "wall [s]", "cpu_time_s": "CPU [s]", "rolling_fix_cpu_s": "PLA pass CPU [s]",

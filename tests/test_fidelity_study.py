@@ -216,19 +216,27 @@ def test_default_profile_follows_the_committed_comparison() -> None:
 
 
 def test_calibrated_point_runs_the_default_profile_and_lists_each_run(tmp_path: Path, fake_sim) -> None:
+    """Two seeds under the default profile; the old model's kept runs are never run, but listed and paired."""
     from analysis import contract
 
+    kept = tmp_path / "calibrated" / "old_model"
     fidelity.run_study("calibrated", tmp_path, workers=2)
+    assert not kept.exists()  # a kept group is only read
     rows = pd.read_csv(tmp_path / "calibrated" / "default" / "responses.csv")
-    assert len(rows) == 4 and set(rows["profile"]) == {contract.DEFAULT_PROFILE}
+    assert len(rows) == 2 and set(rows["profile"]) == {contract.DEFAULT_PROFILE}
     design = pd.read_csv(tmp_path / "calibrated" / "default" / "design.csv")
     assert design[["mu_s_qq", "mu_s_qp", "mu_r_qq"]].drop_duplicates().values.tolist() == [[0.26, 0.38, 0.08]]
+    # The old model's runs: the same seeds, 1.5 and 2.5 deg steeper.
+    kept.mkdir()
+    old = rows.assign(angle_height_deg=rows["angle_height_deg"] + [1.5, 2.5])
+    old.to_csv(kept / "responses.csv", index=False)
     text = fidelity.write_tables(tmp_path)
     table = text.split("Each run:")[1]
-    for rid in ("paper_s1", "paper_s2", "paper_s3", "paper_s4"):
-        assert f"| {rid} |" in table
-    apex = rows["angle_height_deg"]
-    assert f"apex angle [deg]: mean {apex.mean():.2f}, sd {apex.std(ddof=1):.2f}" in table
+    for rid, group in (("paper_s1", "default"), ("paper_s2", "default"), ("paper_s1", "old_model")):
+        assert f"| {rid} | {group} |" in table
+    new = text.split("Each run:")[0]
+    assert "| paper | default |  | 2 | 2 |" in new and "| -2.00 | 6.35 |" in new  # t(0.975, 1) * 0.5 / sqrt 2
+    assert "| paper | old_model | yes | 2 | 2 |" in new
 
 
 def test_pass_share_is_the_pla_pass_cpu_over_the_run_cpu_per_group() -> None:

@@ -435,17 +435,27 @@ def test_profile_bias_is_stated_at_the_top_of_the_report(tmp_path: Path) -> None
 
 
 def test_calibrated_point_angle_comes_from_the_committed_runs(tmp_path: Path) -> None:
-    """The full-size angle at the paper's point is the mean of the finished runs (a failed one left out)."""
+    """The full-size angle at the paper's point is the mean of the final model's finished runs (a failed
+    one left out); the old model's kept runs only while none has finished, and said to be the old model's."""
     from analysis.report.differences import calibrated_point_angle
 
     assert calibrated_point_angle(tmp_path) is None
     (tmp_path / "calibrated_point").mkdir()
-    pd.DataFrame([{"study": "calibrated", "run_id": f"paper_s{i}", "profile": "fast", "status": st,
-                   "angle_height_deg": a} for i, (st, a) in enumerate((("ok", 26.0), ("ok", 27.5),
-                                                                      ("failed", 99.0), ("ok", 26.9)))]).to_csv(
-        tmp_path / "calibrated_point" / "fidelity_runs.csv", index=False)
+
+    def write(rows: list[tuple[str, str, float]]) -> None:
+        pd.DataFrame([{"study": "calibrated", "group": g, "run_id": f"paper_s{i}", "profile": "fast", "status": st,
+                       "angle_height_deg": a} for i, (g, st, a) in enumerate(rows)]).to_csv(
+            tmp_path / "calibrated_point" / "fidelity_runs.csv", index=False)
+
+    rows = [("old_model", "ok", 30.0), ("old_model", "ok", 31.0)]
+    write(rows)
     text = calibrated_point_angle(tmp_path)
-    assert "3 full-size YADE heaps (`fast`" in text and "measured 26.80° against the paper's 28.32°" in text
+    assert "2 full-size YADE heaps (`fast`, the model before the quinoa–quinoa rolling fix" in text
+    assert "measured 30.50°" in text
+    write(rows + [("default", "ok", 26.0), ("default", "ok", 27.5), ("default", "failed", 99.0), ("default", "ok", 26.9)])
+    text = calibrated_point_angle(tmp_path)
+    assert "3 full-size YADE heaps (`fast`, `calibrated_point/`)" in text
+    assert "measured 26.80° against the paper's 28.32°" in text
 
 
 def write_run(folder: Path, trace: list[tuple], final: tuple[float, float], wall: float,

@@ -13,7 +13,7 @@ from analysis.contract import yade_module
 repose = yade_module("repose")
 
 # Lines as repose.py writes them (format of Repose.housekeeping and main), from
-# results/calibrated_point/calibrated/default/paper_s3/yade.log of 2026-12-20.
+# results/calibrated_point/calibrated/old_model/paper_s3/yade.log of 2026-12-20.
 LOG = """\
 [11:10:02] new run: profile mid, 7000 grains, dt = 3.928e-06 s (0.20 T_R), funnel 50-76.0 mm
 [11:10:11] t = 0.100 s  step 25460  wall 9 s  generated 301  below outlet 16  in funnel 285  removed 0  KE/(N m g L) = 4.77e+00

@@ -190,8 +190,8 @@ def test_committed_table_agrees_with_the_committed_traces(analysed: dict) -> Non
 def test_every_full_size_trace_with_readings_is_judged(analysed: dict) -> None:
     runs = [r for r in B.finished_runs(ROOT / "results") if B.is_full_size(r)]
     with_readings = {B._rel(r["folder"]) for r in runs if B.has_readings(B.load_trace(r))}
-    assert {"results/calibrated_point/calibrated/default/paper_s1",
-            "results/calibrated_point/calibrated/default/paper_s2"} <= with_readings
+    assert {"results/calibrated_point/calibrated/old_model/paper_s1",
+            "results/calibrated_point/calibrated/old_model/paper_s2"} <= with_readings
     assert set(analysed["table"]["run"]) == with_readings
 
 

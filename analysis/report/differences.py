@@ -9,7 +9,7 @@ import pandas as pd
 
 from analysis import contract
 from analysis.contract import PAPER
-from analysis.fidelity_studies import TOLERANCE_DEG, choose_profile, paired_text, run_rows
+from analysis.fidelity_studies import STUDIES, TOLERANCE_DEG, choose_profile, paired_text, run_rows
 from analysis.layout import CALIBRATED_POINT, FIDELITY_CSV, FIDELITY_RUNS_CSV, PROFILE_CHECK, RESULT_JSON
 from analysis.report.verify import calibrated_table
 
@@ -55,16 +55,25 @@ def profile_bias(results: Path, profile: str) -> str | None:
 
 
 def calibrated_point_angle(results: Path) -> str | None:
-    """Mean apex angle of the committed full-size runs at the paper's calibrated point, as a phrase."""
+    """Mean apex angle of the committed full-size runs at the paper's calibrated point, as a phrase.
+
+    The final model's runs; until one has finished, those of the model before the quinoa-quinoa
+    fix (the ``calibrated`` study's kept groups), said to be the old model's.
+    """
     path = results / CALIBRATED_POINT / FIDELITY_RUNS_CSV
     if not path.is_file():
         return None
-    runs = run_rows(pd.read_csv(path), "calibrated")
+    table = pd.read_csv(path)
+    kept = table["group"].isin(STUDIES["calibrated"].kept) if "group" in table else pd.Series(False, table.index)
+    runs, old = run_rows(table[~kept], "calibrated"), False
+    if runs.empty:
+        runs, old = run_rows(table[kept], "calibrated"), True
     if runs.empty:
         return None
     profiles = ", ".join(f"`{p}`" for p in sorted(set(runs["profile"])))
-    return (f"at the paper's point {len(runs)} full-size YADE heaps ({profiles}, `calibrated_point/`) measured "
-            f"{runs['angle_height_deg'].mean():.2f}° against the paper's "
+    model = ", the model before the quinoa–quinoa rolling fix" if old else ""
+    return (f"at the paper's point {len(runs)} full-size YADE heaps ({profiles}{model}, `calibrated_point/`) "
+            f"measured {runs['angle_height_deg'].mean():.2f}° against the paper's "
             f"{np.mean(PAPER['verification']):.2f}°")
 
 

@@ -30,11 +30,12 @@ groups is not seed noise of one of them):
   the fast modulus, reduced heap.
 * ``paper_point``: the `fast` profile at the paper's calibrated point, four seeds: the
   spread that the complete `paper`-profile run (``results/paper_full``) must fall within.
-* ``calibrated``: four seeds at full size at the paper's calibrated point
+* ``calibrated``: two seeds at full size at the paper's calibrated point
   under ``params.DEFAULT_PROFILE`` (``--study calibrated --out results/calibrated_point``):
-  each run's three readings, wall and CPU time, steps and peak memory (:func:`run_rows`).
-  Three were planned; on two cores a third run would run alone, so a fourth costs
-  no wall time and every run's wall time is measured two at a time.
+  each run's three readings, wall and CPU time, steps and peak memory (:func:`run_rows`),
+  two at a time on two cores.  Its group ``old_model`` holds the same seeds' runs of the
+  model before the quinoa-quinoa fix (kept, never run again): the paired difference is
+  what the fix, the 0.25 T_R step and the rest threshold changed at full size.
 * ``full_heap``: feeding stopped when the heap is full against 6,000 grains fed, full size.
 * ``feed_rate``: 2,000 against 3,000 grains/s, full size.
 
@@ -131,6 +132,8 @@ def run_study(name: str, out: Path, workers: int | None, seeds: int | None = Non
     while True:
         table = point_table(study.points, n)
         for group, settings in study.groups.items():
+            if group in study.kept:
+                continue
             folder = out / name / group
             if _finished(folder, table["run_id"]):
                 continue  # never rewrite a group's design down to fewer rows than it holds
