@@ -15,7 +15,7 @@ from typing import Any
 from analysis.contract import yade_module
 from analysis.paths import ROOT
 
-__all__ = ["UNKNOWN", "CODE_PATHS", "provenance", "changed_files"]
+__all__ = ["UNKNOWN", "CODE_PATHS", "provenance", "changed_files", "segment_starts"]
 
 _RUNFILES = yade_module("runfiles")
 UNKNOWN: str = _RUNFILES.UNKNOWN  # no git, or not a git work tree
@@ -49,3 +49,30 @@ def changed_files(a: str, b: str, *paths: str, root: Path = ROOT) -> list[str] |
         Their paths (empty: no change); ``None`` without git or when a commit is unknown.
     """
     return _RUNFILES.changed_files(Path(root), a, b, *paths)
+
+
+# How repose.py's log opens a segment (its messages, after the "[HH:MM:SS] " stamp); a failed or
+# refused resume logs otherwise and runs no segment.
+_STARTS: tuple[tuple[str, str], ...] = (("new run:", "new"), ("resumed from the compact state ", "compact state"),
+                                        ("resumed from ", "checkpoint"))
+
+
+def segment_starts(log: str) -> list[str]:
+    """How each segment of a run's latest attempt began, read from its ``yade.log`` text.
+
+    Returns
+    -------
+    list of str
+        One entry per segment since the last ``new run`` line, in order: ``"new"`` (from t = 0),
+        ``"checkpoint"`` (YADE's own) or ``"compact state"`` (``state.npz``, the file git holds);
+        empty when the log has no ``new run`` line.
+    """
+    starts: list[str] = []
+    for line in log.splitlines():
+        message = line.split("] ", 1)[-1]
+        kind = next((k for prefix, k in _STARTS if message.startswith(prefix)), None)
+        if kind == "new":
+            starts = [kind]
+        elif kind is not None and starts:
+            starts.append(kind)
+    return starts

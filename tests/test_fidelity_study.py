@@ -260,6 +260,28 @@ def test_run_rows_show_the_effective_profile_and_fall_back_for_old_runs() -> Non
     assert fidelity.run_rows(t.drop(columns="profile_effective"), "profile")["profile"].tolist() == ["fast"] * 3
 
 
+# repose.py's lines (main, Repose.resume/restore): a first attempt resumed once and lost its
+# checkpoint, a second one resumed from the compact state after a refused and a failed resume.
+LOG_OF_TWO_ATTEMPTS = """\
+[09:49:19] new run: profile mid, 7000 grains, dt = 3.928e-06 s (0.20 T_R), funnel 50-76.0 mm
+[11:26:49] resumed from checkpoint.yade.gz at t = 0.9000 s, step 229104, 2686 grains generated
+[12:00:01] no checkpoint: the earlier attempt's progress (last logged: t = 1.000 s) is lost; starting again from t = 0
+[12:00:02] new run: profile mid, 7000 grains, dt = 4.910e-06 s (0.25 T_R), funnel 50-76.0 mm
+[13:10:00] resume refused: fingerprint 0123456789abcdef recorded, fedcba9876543210 now
+[13:11:00] resume failed: checkpoint.yade.gz: not a readable YADE checkpoint of this script (move it aside)
+[13:12:00] resumed from the compact state state.npz at t = 0.2000 s, step 40728, 600 grains generated (590 alive, 90 contacts)
+[14:00:00] stop: rest; angle (Eq. 1) 27.1 deg, profile 24.0 deg; 3770 grains on the chassis, 90 removed; 9000.0 s wall
+"""
+
+
+def test_segment_starts_follow_the_latest_attempt_of_a_log() -> None:
+    from analysis import provenance
+
+    assert provenance.segment_starts(LOG_OF_TWO_ATTEMPTS) == ["new", "compact state"]
+    assert provenance.segment_starts(LOG_OF_TWO_ATTEMPTS.split("[12:00:01]")[0]) == ["new", "checkpoint"]
+    assert provenance.segment_starts("[11:26:49] resumed from checkpoint.yade.gz at t = 0.9 s\n") == []
+
+
 def test_segments_name_their_commits_and_what_changed_in_yade_scripts(tmp_path: Path) -> None:
     # Real commits of this repository: 839f62a..76bab6b left yade_scripts/ as it was (the two
     # finished full-size runs span them); dbe7fae..2b425e1 is the quinoa-quinoa rolling fix.
@@ -278,9 +300,18 @@ def test_segments_name_their_commits_and_what_changed_in_yade_scripts(tmp_path: 
         folder.mkdir(parents=True)
         (folder / "result.json").write_text(json.dumps({"provenance": {"segments": segs}}))
         rows.append({"study": "calibrated", "group": "default", "run_id": rid, "status": "ok"})
+    # fixed_s1: its log and processors (an earlier attempt lost its checkpoint: its lines do not count)
+    fixed = tmp_path / "calibrated" / "default" / "fixed_s1"
+    (fixed / "yade.log").write_text(LOG_OF_TWO_ATTEMPTS, encoding="utf-8")
+    res = json.loads((fixed / "result.json").read_text())
+    for seg, cpu in zip(res["provenance"]["segments"], ("AMD EPYC", "Intel Xeon")):
+        seg["machine"] = {"cpu": cpu, "cores": 2}
+    (fixed / "result.json").write_text(json.dumps(res))
     lines = fidelity.segment_lines(tmp_path, pd.DataFrame(rows))
     text = "\n".join(lines)
-    assert "- same_s1 (default): 2 segments, 839f62a → 76bab6b*; yade_scripts/ the same at every commit" in text
-    assert "- fixed_s1 (default): 2 segments, dbe7fae → 2b425e1*; yade_scripts/ changed: " in text
-    assert "yade_scripts/quinoa.py" in text.split("fixed_s1")[1]
+    assert ("- same_s1 (default): 2 segments, 839f62a → 76bab6b*; yade_scripts/ the same at every commit; "
+            "processor not recorded") in text
+    assert "- fixed_s1 (default): 2 segments, dbe7fae → 2b425e1* (compact state); yade_scripts/ changed: " in text
+    fixed_line = text.split("fixed_s1")[1].splitlines()[0]
+    assert "yade_scripts/quinoa.py" in fixed_line and fixed_line.endswith("; processors AMD EPYC → Intel Xeon")
     assert "one_s1" not in text  # one segment: nothing to say

@@ -66,7 +66,8 @@ from analysis import contract, provenance
 from analysis.fidelity_studies import (COUNT_COLUMNS, RUN_COLUMNS, STUDIES, choose_profile, comparison_lines,
                                        decision_text, run_rows)
 from analysis.fileio import atomic_write
-from analysis.layout import DESIGN_CSV, FIDELITY_CSV, FIDELITY_MD, FIDELITY_RUNS_CSV, RESPONSES, RESULT_JSON
+from analysis.layout import (DESIGN_CSV, FIDELITY_CSV, FIDELITY_MD, FIDELITY_RUNS_CSV, RESPONSES, RESULT_JSON,
+                             YADE_LOG)
 from analysis.stats import designs
 from analysis.study import driver
 
@@ -330,17 +331,26 @@ def segment_lines(out: Path, runs: pd.DataFrame) -> list[str]:
 
     A run spans several stretches of work; one run, one model: ``yade_scripts/`` must not change
     under it.  Per run (``out/<study>/<group>/<run_id>/result.json``, ``provenance.segments``): the
-    commit of each segment (``*``: with uncommitted code changes, which no file records) and the
-    files of ``yade_scripts/`` that differ between consecutive commits (``git diff``).
+    commit of each segment (``*``: with uncommitted code changes, which no file records), what each
+    later segment resumed from (YADE's checkpoint or the compact state, from ``yade.log``), the
+    files of ``yade_scripts/`` that differ between consecutive commits (``git diff``) and the
+    processor of each segment (recorded since 2026-12-21).
     """
     lines = []
     for _, r in runs[runs["status"] == "ok"].iterrows():
-        res = driver.read_json(out / r["study"] / r["group"] / r["run_id"] / RESULT_JSON)
+        folder = out / r["study"] / r["group"] / r["run_id"]
+        res = driver.read_json(folder / RESULT_JSON)
         segs = ((res or {}).get("provenance") or {}).get("segments") or []
         if len(segs) < 2:
             continue
+        log = folder / YADE_LOG
+        starts = provenance.segment_starts(log.read_text(encoding="utf-8", errors="replace")) if log.is_file() else []
+        if len(starts) != len(segs):  # a log that does not match the record says nothing here
+            starts = [""] * len(segs)
         commits = [s.get("commit", provenance.UNKNOWN) for s in segs]
-        shown = " → ".join(f"{c[:7]}{'*' if s.get('dirty') is True else ''}" for c, s in zip(commits, segs))
+        shown = " → ".join(f"{c[:7]}{'*' if s.get('dirty') is True else ''}"
+                           + (f" ({how})" if how and i else "")
+                           for i, (c, s, how) in enumerate(zip(commits, segs, starts)))
         changed: set[str] = set()
         unknown = False
         for a, b in zip(commits, commits[1:]):
@@ -352,12 +362,16 @@ def segment_lines(out: Path, runs: pd.DataFrame) -> list[str]:
         what = ("yade_scripts/ unknown (a commit is not in this repository)" if unknown else
                 f"yade_scripts/ changed: {', '.join(sorted(changed))}" if changed else
                 "yade_scripts/ the same at every commit")
-        lines.append(f"- {r['run_id']} ({r['group']}): {len(segs)} segments, {shown}; {what}")
+        cpus = [(s.get("machine") or {}).get("cpu", "not recorded") for s in segs]
+        where = ("processor not recorded" if set(cpus) == {"not recorded"} else
+                 f"processor {cpus[0]} in every segment" if len(set(cpus)) == 1 else
+                 "processors " + " → ".join(cpus))
+        lines.append(f"- {r['run_id']} ({r['group']}): {len(segs)} segments, {shown}; {what}; {where}")
     if not lines:
         return []
-    return ["Segments of each run resumed across stretches of work (the commit of each; `*`: the tree "
-            "had uncommitted changes, which no file records -- of the code only since 2026-12-21, of any "
-            "file before, results included):", ""] + lines + [""]
+    return ["Segments of each run resumed across stretches of work (the commit of each and, in brackets, what "
+            "it resumed from; `*`: the tree had uncommitted changes, which no file records -- of the code only "
+            "since 2026-12-21, of any file before, results included):", ""] + lines + [""]
 
 
 def write_tables(out: Path) -> str | None:
