@@ -70,7 +70,9 @@ def markdown(summary: pd.DataFrame) -> str:
             "`results/profile_check_outlet10` (outlet 10 mm above the 20 mm chassis) and `results/profile_check` "
             "(12 mm), the same seeds. Heap: the apex height the angle is read from (`heap_height_mm`). "
             "A heap as high as the outlet holds the funnel's last grains on its apex, and Eq. (1) "
-            "then reads the outlet (atan(10/10) = 45°).\n\n" + md_table(summary) + "\n")
+            "then reads the outlet (atan(10/10) = 45°).\n\n"
+            + (md_table(summary) if not summary.empty else "No group has finished runs at both outlet heights yet.")
+            + "\n")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -40,3 +40,10 @@ def test_the_planted_change_and_the_outlet_contacts_are_found(tmp_path: Path) ->
     assert high10["runs with grains above the outlet"] == 2 and high12["runs with grains above the outlet"] == 0
     assert high10["heap max [mm]"] == pytest.approx(10.2)
     assert table.loc[("low", "fast", 12), "12 − 10 mm, paired [°]"] == pytest.approx(-2.0)
+
+
+def test_no_runs_at_both_heights_say_so_instead_of_an_empty_table(tmp_path: Path) -> None:
+    ten, twelve = tmp_path / "ten", tmp_path / "twelve"
+    _run(ten, "mid", "high_s1", 46.0, 10.1, 2)  # a group at one height only
+    text = B.markdown(B.table({10: B.finished(ten), 12: B.finished(twelve)}))
+    assert "No group has finished runs at both outlet heights yet." in text and "|" not in text
