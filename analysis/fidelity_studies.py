@@ -251,7 +251,7 @@ RUN_COLUMNS: dict[str, str] = {
     "run_id": "run", "group": "group", "profile": "profile", "angle_height_deg": "apex angle [deg]",
     "angle_top5_deg": "top-5 angle [deg]", "angle_profile_deg": "flank angle [deg]",
     "grains_on_chassis": "grains on chassis", "simulated_time_s": "simulated [s]", "steps": "steps",
-    "wall_time_s": "wall [s]", "cpu_time_s": "CPU [s]", "rolling_fix_cpu_s": "PLA pass CPU [s]",
+    "wall_time_s": "wall [s]", "cpu_time_s": "CPU [s]", "rolling_fix_cpu_s": "rolling pass CPU [s]",
     "peak_memory_mb": "peak memory [MB]"}
 # read back from CSV as floats, printed as counts
 COUNT_COLUMNS = frozenset({"grains_on_chassis", "steps"})
