@@ -234,6 +234,9 @@ def test_calibrated_point_runs_the_default_profile_and_lists_each_run(tmp_path: 
     table = text.split("Each run:")[1]
     for rid, group in (("paper_s1", "default"), ("paper_s2", "default"), ("paper_s1", "old_model")):
         assert f"| {rid} | {group} |" in table
+    for group, runs in (("default", rows), ("old_model", old)):  # each model's spread, not pooled
+        apex = runs["angle_height_deg"]
+        assert f"- {group}, apex angle [deg]: mean {apex.mean():.2f}, sd {apex.std(ddof=1):.2f}" in table
     new = text.split("Each run:")[0]
     assert "| paper | default |  | 2 | 2 |" in new and "| -2.00 | 6.35 |" in new  # t(0.975, 1) * 0.5 / sqrt 2
     assert "| paper | old_model | yes | 2 | 2 |" in new

@@ -64,7 +64,7 @@ def calibrated_point_angle(results: Path) -> str | None:
     if not path.is_file():
         return None
     table = pd.read_csv(path)
-    kept = table["group"].isin(STUDIES["calibrated"].kept) if "group" in table else pd.Series(False, table.index)
+    kept = table["group"].isin(STUDIES["calibrated"].kept)
     runs, old = run_rows(table[~kept], "calibrated"), False
     if runs.empty:
         runs, old = run_rows(table[kept], "calibrated"), True

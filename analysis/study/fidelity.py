@@ -244,17 +244,19 @@ def modulus_trend(runs: pd.DataFrame) -> dict[str, float] | None:
 
 
 def _run_lines(rows: pd.DataFrame) -> list[str]:
-    """``run_rows`` as Markdown, with the spread of each reading over the runs."""
+    """``run_rows`` as Markdown, with the spread of each reading over each group's runs
+    (groups are other models: their runs are never pooled)."""
     heads = [RUN_COLUMNS[c] for c in rows.columns]
     lines = ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
     for _, r in rows.iterrows():
         lines.append("| " + " | ".join(_cell(r[c], c in COUNT_COLUMNS) for c in rows.columns) + " |")
     lines.append("")
-    for c in ("angle_height_deg", "angle_top5_deg", "angle_profile_deg"):
-        if c in rows and rows[c].notna().sum() >= 2:
-            v = rows[c].astype(float)
-            lines.append(f"- {RUN_COLUMNS[c]}: mean {v.mean():.2f}, sd {v.std(ddof=1):.2f}, "
-                         f"range {v.min():.2f}–{v.max():.2f} over {v.notna().sum()} runs")
+    for group, g in rows.groupby("group", sort=False):
+        for c in ("angle_height_deg", "angle_top5_deg", "angle_profile_deg"):
+            if c in g and g[c].notna().sum() >= 2:
+                v = g[c].astype(float)
+                lines.append(f"- {group}, {RUN_COLUMNS[c]}: mean {v.mean():.2f}, sd {v.std(ddof=1):.2f}, "
+                             f"range {v.min():.2f}–{v.max():.2f} over {v.notna().sum()} runs")
     return lines + [""]
 
 
