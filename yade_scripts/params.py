@@ -213,14 +213,14 @@ PROFILES: dict[str, dict[str, Any]] = {"paper": _PAPER, "fast": _FAST, "mid": _M
 # the full 50 mm drop a 20 mm chassis holds no heap at the low point (4 of 975 grains stayed).
 REDUCED_HEAP: dict[str, Any] = {"chassis_diameter": 0.02, "outlet_height": 0.01,
                                 "funnel_top_diameter": 0.024, "n_grains": 600}
-# `paper` until the comparison under EDEM's rolling torque (rolling_model 2) decides.  The rule
-# (analysis.fidelity_studies.choose_profile): the cheapest profile whose mean paired difference to
-# `paper` is within +-1 deg at both design points (benchmarks/fidelity.py --study profile --out
-# results/profile_check; reduced heap, apex angle, >= 24 seed pairs a point).  On the
-# model before the quinoa-quinoa rolling fix it chose `mid` (docs/model.md "Profiles"), but the
-# defect differed between profiles, so that choice does not carry over.
-# tests/test_fidelity_study.py holds this constant to the committed verdict.
-DEFAULT_PROFILE = "paper"
+# The rule (analysis.fidelity_studies.choose_profile): the cheapest profile whose mean paired
+# difference to `paper` is within +-1 deg at both design points (benchmarks/fidelity.py --study
+# profile --out results/profile_check; reduced heap, outlet 12 mm, apex angle, 25 seed pairs a
+# point).  Under EDEM's rolling torque it chose `mid`: -0.82 +- 0.88 deg at the low point and
+# -0.89 +- 1.02 deg at the high point (95 % intervals); `fast`, -2.43 +- 0.79 and -1.50 +- 0.87,
+# failed it at both (docs/model.md "Profiles").  tests/test_fidelity_study.py holds this
+# constant to the committed verdict.
+DEFAULT_PROFILE = "mid"
 
 
 class ParamError(ValueError):
