@@ -427,7 +427,11 @@ def test_profile_bias_is_stated_at_the_top_of_the_report(tmp_path: Path) -> None
     fast = profile_bias(tmp_path, "fast")
     assert "-2.50 ± 0.80° at the design's low point; -0.60 ± 0.90° at the design's high point" in fast
     assert "carry that bias" in fast and "not decisive yet" in fast  # mid's high interval is 1.4 wide
-    assert "within ±1°" in profile_bias(tmp_path, "mid")
+    assert "The means are within ±1°; the intervals reach +1.70°" in profile_bias(tmp_path, "mid")
+    narrow = pd.read_csv(tmp_path / "profile_check" / "fidelity.csv")
+    narrow.loc[narrow["group"] == "mid", "diff_ci95_deg"] = 0.5  # -0.4 +- 0.5 and +0.3 +- 0.5
+    narrow.to_csv(tmp_path / "profile_check" / "fidelity.csv", index=False)
+    assert "That is within ±1°, intervals included." in profile_bias(tmp_path, "mid")
     assert profile_bias(tmp_path, "paper") is None
     assert profile_bias(tmp_path, "tiny") is None  # not compared
     top = report.build_report(tmp_path).split("## Decisions")[0]

@@ -47,11 +47,18 @@ def profile_bias(results: Path, profile: str) -> str | None:
         return None
     parts = [f"{paired_text(d, ci)} at the design's {p} point" for p, (d, ci) in diffs.items()]
     within = all(abs(d) <= TOLERANCE_DEG for d, _ in diffs.values())
+    # The interval's far end, where a mean within the rule's tolerance leaves it: the bias not ruled out.
+    reach = max((d - ci if d < 0 else d + ci for d, ci in diffs.values() if np.isfinite(ci)), key=abs, default=0.0)
+    if not within:
+        verdict = "Angles, and the calibrated values that hit the target, carry that bias."
+    elif abs(reach) > TOLERANCE_DEG:
+        verdict = (f"The means are within ±1°; the intervals reach {reach:+.2f}°, a bias the angles, and the "
+                   "calibrated values that hit the target, may carry.")
+    else:
+        verdict = "That is within ±1°, intervals included."
     return (f"**Profile bias**: the `{profile}` profile's apex angle differs from the paper's moduli by "
             + "; ".join(parts) + " (paired seeds, reduced heap, 95 % intervals, `profile_check/fidelity.md`"
-            + ("" if choice["complete"] else "; not decisive yet") + "). "
-            + ("That is within ±1°." if within else
-               "Angles, and the calibrated values that hit the target, carry that bias."))
+            + ("" if choice["complete"] else "; not decisive yet") + "). " + verdict)
 
 
 def calibrated_point_angle(results: Path) -> str | None:
