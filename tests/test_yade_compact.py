@@ -2,7 +2,7 @@
 
 What git holds of an in-flight run is its compact state (docs/speed.md); these checks
 show on tiny heaps that a run continues from it as from YADE's own checkpoint.  Driver of
-the first check: yade_scripts/compact_checks.py.  About 2 minutes of one core.
+the first two checks: yade_scripts/compact_checks.py.  About 2 minutes of one core.
 """
 from __future__ import annotations
 
@@ -54,6 +54,18 @@ def test_compact_resume_continues_as_the_checkpoint_resume(tmp_path: Path) -> No
     assert res["ke_compact_j"] == pytest.approx(res["ke_uninterrupted_j"], rel=0.01)
     assert res["ke_checkpoint_j"] == pytest.approx(res["ke_uninterrupted_j"], rel=0.01)
     assert res["grains_at_window"][0] == res["grains_at_window"][1]
+
+
+@pytest.mark.yade
+def test_compact_resume_leaves_out_a_contact_whose_grain_has_left_its_facet(tmp_path: Path) -> None:
+    """A state saved as a grain leaves the chassis (its contact still real, its sphere already
+    off the facet: the case that stopped both full-size proof runs resuming at t = 0.70 s)
+    resumes, without that contact, bit for bit as the checkpoint resume over the 0.01 s window."""
+    res = driver("compare", write_params(tmp_path / "in.json", **FLOW), tmp_path / "run", 0.14, 100, 20000)
+    assert res["contacts_off_facet"] >= 1 and res["contacts_dropped"] == res["contacts_off_facet"], res
+    assert res["restored_equal"], res  # the contacts restored plus those left out are the contacts saved
+    assert res["first_difference_compact_vs_checkpoint"] is None, res
+    assert res["ke_compact_j"] == res["ke_checkpoint_j"]
 
 
 @pytest.fixture(scope="module")

@@ -1,10 +1,12 @@
 """Checks of the compact run state (yade_scripts/compact.py) on a real scene; Debian's python3.
 
-    /usr/bin/python3 yade_scripts/compact_checks.py compare PARAMS.json OUTDIR MID_S STEPS
+    /usr/bin/python3 yade_scripts/compact_checks.py compare PARAMS.json OUTDIR MID_S STEPS [OFF_FACET_WITHIN]
     /usr/bin/python3 yade_scripts/compact_checks.py size PARAMS.json OUTDIR [HEAP_CSV [SETTLE_STEPS]]
 
 ``compare``: builds the run of PARAMS with ``repose.Repose``, runs it to ``MID_S`` of
-simulated time (mid-flow) and saves YADE's checkpoint and the compact state at that
+simulated time (mid-flow) -- with OFF_FACET_WITHIN, on by up to that many steps to the
+first whose state holds a real contact of a sphere that has left its facet
+(:func:`off_facet`) -- and saves YADE's checkpoint and the compact state at that
 instant (``Repose.checkpoint``); then three continuations of 0.01 s each, in turn: the
 uninterrupted run, the run loaded from the checkpoint, the run restored from the compact
 state. Every grain's position, orientation, velocity and angular velocity is recorded at
@@ -75,7 +77,25 @@ def first_difference(a: list, b: list) -> int | None:
     return None
 
 
-def compare(p: dict, out: Path, mid_s: float, steps: int) -> dict:
+def off_facet(run) -> int:
+    """Real facet contacts whose sphere's centre is farther from the facet's plane than its radius.
+
+    Such a sphere has left the facet (its penetration is negative whether it touches the
+    face, an edge or a vertex); the law erases the contact at the next step.
+    """
+    from yade.wrapper import Facet, Sphere
+
+    O = run.O
+    n = 0
+    for i in O.interactions:
+        f, s = O.bodies[i.id1], O.bodies[i.id2]
+        if isinstance(f.shape, Facet) and isinstance(s.shape, Sphere):
+            normal = f.state.ori * f.shape.normal
+            n += abs(normal.dot(s.state.pos - f.state.pos)) > s.shape.radius
+    return n
+
+
+def compare(p: dict, out: Path, mid_s: float, steps: int, off_facet_within: int = 0) -> dict:
     import numpy as np
 
     import compact
@@ -85,8 +105,15 @@ def compare(p: dict, out: Path, mid_s: float, steps: int) -> dict:
     O = run.O
     n_mid = int(round(mid_s / O.dt))
     O.run(n_mid, True)
+    for _ in range(off_facet_within):  # on to the first step that saves a sphere just off its facet
+        if off_facet(run):
+            break
+        O.step()
     if run.state["stop_reason"] is not None:
         raise SystemExit(f"the run stopped ({run.state['stop_reason']}) before {mid_s} s")
+    if off_facet_within and not off_facet(run):
+        raise SystemExit(f"no real contact had left its facet within {off_facet_within} steps of {mid_s} s")
+    contacts_off_facet = off_facet(run)
     run.checkpoint()
     shutil.copy(out / R.CHECKPOINT, out / "saved.yade.gz")
     shutil.copy(out / R.STATE, out / "saved.npz")
@@ -100,13 +127,15 @@ def compare(p: dict, out: Path, mid_s: float, steps: int) -> dict:
     from_checkpoint, ke_c = follow(run, window)
 
     run = new_run(p, out)
-    run.restore(out / "saved.npz")
-    restored_at = (O.iter, O.time, len(run.state["grains"]), O.interactions.countReal(), run.state["generated"])
+    dropped = run.restore(out / "saved.npz")["contacts_dropped"]
+    restored_at = (O.iter, O.time, len(run.state["grains"]), O.interactions.countReal() + dropped,
+                   run.state["generated"])
     from_compact, ke_s = follow(run, window)
 
     (ia, xa), (ib, xb) = from_checkpoint[steps - 1], from_compact[steps - 1]
     return {"step_saved": saved_at[0], "t_saved_s": saved_at[1], "grains": saved_at[2], "contacts": saved_at[3],
             "generated": saved_at[4], "restored_equal": list(saved_at) == list(restored_at),
+            "contacts_off_facet": contacts_off_facet, "contacts_dropped": dropped,
             "steps": steps, "window_steps": window, "size_bytes": (out / "saved.npz").stat().st_size,
             "first_difference_compact_vs_checkpoint": first_difference(from_checkpoint, from_compact),
             "first_difference_checkpoint_vs_uninterrupted": first_difference(uninterrupted, from_checkpoint),
@@ -156,7 +185,7 @@ def main(argv: list[str]) -> int:
     p = R.P.resolve(raw)
     out.mkdir(parents=True, exist_ok=True)
     if mode == "compare":
-        res = compare(p, out, float(argv[3]), int(argv[4]))
+        res = compare(p, out, float(argv[3]), int(argv[4]), *map(int, argv[5:6]))
     elif mode == "size":
         res = size(p, out, Path(argv[3]) if len(argv) > 3 else None, *map(int, argv[4:5]))
     else:

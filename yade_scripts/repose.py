@@ -182,8 +182,8 @@ class Repose:
         self.log(f"resumed from {path.name} at t = {O.time:.4f} s, step {O.iter}, "
                  f"{self.state['generated']} grains generated")
 
-    def restore(self, path: Path) -> None:
-        """Rebuild the scene from the compact state (``compact.restore``): no YADE checkpoint here."""
+    def restore(self, path: Path) -> dict:
+        """Rebuild the scene from the compact state (``compact.restore``; its header returned)."""
         import compact
 
         try:
@@ -191,10 +191,13 @@ class Repose:
         except compact.CompactStateError as exc:
             raise ResumeError(str(exc)) from None
         O = self.O
-        missing = f"; {meta['poses_missing']} grains without their creation pose" if meta["poses_missing"] else ""
+        notes = f"; {meta['poses_missing']} grains without their creation pose" if meta["poses_missing"] else ""
+        if meta["contacts_dropped"]:  # compact._left_its_facet: the law would erase them at the next step
+            notes += f"; {meta['contacts_dropped']} contacts of grains that had left a facet left out"
         self.log(f"resumed from the compact state {path.name} at t = {O.time:.4f} s, step {O.iter}, "
                  f"{self.state['generated']} grains generated ({len(self.state['grains'])} alive, "
-                 f"{O.interactions.countReal()} contacts){missing}")
+                 f"{O.interactions.countReal()} contacts){notes}")
+        return meta
 
     # -- stages (PyRunners) ------------------------------------------------------------
     def generate(self) -> None:
