@@ -2,7 +2,7 @@
 
 What git holds of an in-flight run is its compact state (docs/speed.md); these checks
 show on tiny heaps that a run continues from it as from YADE's own checkpoint.  Driver of
-the first two checks: yade_scripts/compact_checks.py.  About 2 minutes of one core.
+the first two checks and the pair check: yade_scripts/compact_checks.py.  About 2 minutes of one core.
 """
 from __future__ import annotations
 
@@ -125,6 +125,16 @@ def test_killed_run_finishes_from_the_compact_state(killed: Path, uninterrupted:
     other = json.loads((b / "result.json").read_text())
     for key in ("angle_height_deg", "angle_top5_deg", "angle_profile_deg", "steps", "grains_on_chassis"):
         assert res[key] == other[key], key
+
+
+@pytest.mark.yade
+def test_pair_check_of_a_run_folder(killed: Path, tmp_path: Path) -> None:
+    """``compact_checks.py pair`` (what checks the full-size proof runs' states,
+    results/compact_state/full_size_pairs.jsonl) finds the killed run's two files of one instant
+    and resumes both alike over 100 steps."""
+    res = driver("pair", killed / "in.json", tmp_path / "pair", killed / "run", 100)
+    assert res["t_saved_s"] == pytest.approx(0.05, abs=0.001) and res["steps"] == 100, res
+    assert res["first_difference_compact_vs_checkpoint"] is None, res
 
 
 @pytest.mark.yade

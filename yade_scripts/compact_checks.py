@@ -1,6 +1,7 @@
 """Checks of the compact run state (yade_scripts/compact.py) on a real scene; Debian's python3.
 
     /usr/bin/python3 yade_scripts/compact_checks.py compare PARAMS.json OUTDIR MID_S STEPS [OFF_FACET_WITHIN]
+    /usr/bin/python3 yade_scripts/compact_checks.py pair PARAMS.json OUTDIR RUN_FOLDER STEPS
     /usr/bin/python3 yade_scripts/compact_checks.py size PARAMS.json OUTDIR [HEAP_CSV [SETTLE_STEPS]]
 
 ``compare``: builds the run of PARAMS with ``repose.Repose``, runs it to ``MID_S`` of
@@ -14,6 +15,11 @@ every step; the last stdout line is JSON: the first step at which the compact re
 differs from the checkpoint resume (``null`` if never within the 0.01 s), the largest
 difference after ``STEPS`` steps, and each continuation's kinetic energy
 (``utils.kineticEnergy()``) 0.01 s after the save.
+
+``pair``: copies a live run's YADE checkpoint and compact state of one instant from
+RUN_FOLDER (PARAMS: its ``input.json``) and resumes each for STEPS steps; the last stdout
+line is JSON with the first step at which they differ (``null``: never), the contacts
+left out (``compact._left_its_facet``) and the state's size.
 
 ``size``: runs the run of PARAMS to its stop (its end state), writes OUTDIR/state.npz and
 prints its size with the compressed bytes of the grain arrays, the contact arrays and the
@@ -146,6 +152,31 @@ def compare(p: dict, out: Path, mid_s: float, steps: int, off_facet_within: int 
             "poses_missing": meta["poses_missing"]}
 
 
+def pair(p: dict, out: Path, run_folder: Path, steps: int) -> dict:
+    """A live run's checkpoint and compact state (copied to ``out``), each resumed ``steps`` steps."""
+    import compact
+
+    for _ in range(20):  # Repose.checkpoint writes the two one after the other: copy a matching pair
+        shutil.copy(run_folder / R.CHECKPOINT, out / "saved.yade.gz")
+        shutil.copy(run_folder / R.STATE, out / "saved.npz")
+        meta, _ = compact.load(out / "saved.npz")
+        run = new_run(p, out)
+        run.resume(out / "saved.yade.gz")
+        if run.O.time == meta["time"]:
+            break
+        time.sleep(30)
+    else:
+        raise SystemExit(f"{run_folder}: no checkpoint and compact state of the same instant")
+    t_saved, contacts = run.O.time, run.O.interactions.countReal()
+    from_checkpoint, _ = follow(run, steps)
+    run = new_run(p, out)
+    dropped = run.restore(out / "saved.npz")["contacts_dropped"]
+    from_compact, _ = follow(run, steps)
+    return {"t_saved_s": t_saved, "grains": len(from_compact[0][0]), "contacts": contacts,
+            "contacts_dropped": dropped, "size_bytes": (out / "saved.npz").stat().st_size, "steps": steps,
+            "first_difference_compact_vs_checkpoint": first_difference(from_checkpoint, from_compact)}
+
+
 def size(p: dict, out: Path, heap_csv: Path | None, settle: int = 10) -> dict:
     import compact
 
@@ -186,6 +217,8 @@ def main(argv: list[str]) -> int:
     out.mkdir(parents=True, exist_ok=True)
     if mode == "compare":
         res = compare(p, out, float(argv[3]), int(argv[4]), *map(int, argv[5:6]))
+    elif mode == "pair":
+        res = pair(p, out, Path(argv[3]), int(argv[4]))
     elif mode == "size":
         res = size(p, out, Path(argv[3]) if len(argv) > 3 else None, *map(int, argv[4:5]))
     else:
