@@ -97,6 +97,7 @@ def test_in_flight_compact_states_are_staged_and_dropped_once_finished(tmp_path:
     assert staged(repo) == {f"results/study/{r}/{n}" for r in "ab" for n in small}
     assert "staged (in flight): results/study/a/state.npz" in cp.stdout
     assert "0 finished runs" in cp.stdout and "2 runs in flight, 10 of their files staged" in cp.stdout
+    assert "(largest compact state 0.00 MB)" in cp.stdout and "warning" not in cp.stderr
     git(repo, "commit", "-q", "-m", "stretch 1")
     # Next stretch: run a finishes (repose.py deletes its state.npz and writes result.json); b goes on.
     (study / "a" / "state.npz").unlink()
@@ -126,3 +127,16 @@ def test_an_in_flight_file_over_5_mb_stops_it_with_nothing_staged(tmp_path: Path
     cp = tool("results", cwd=repo)
     assert cp.returncode == 1 and "results/big/state.npz is 5.0 MB, over the 5 MB limit" in cp.stderr
     assert staged(repo) == set()
+
+
+def test_an_in_flight_compact_state_over_2_mb_is_staged_with_a_warning(tmp_path: Path) -> None:
+    repo = tmp_path / "repo"
+    git(tmp_path, "init", "-q", str(repo))
+    in_flight_folder(repo / "results" / "big")
+    with open(repo / "results" / "big" / "state.npz", "wb") as fh:
+        fh.truncate(2 * 1024 * 1024 + 1)
+    cp = tool("results", cwd=repo)
+    assert cp.returncode == 0, cp.stderr
+    assert "warning: results/big/state.npz is 2.00 MB, over the 2 MB a compact state may take" in cp.stderr
+    assert "(largest compact state 2.00 MB)" in cp.stdout
+    assert "results/big/state.npz" in staged(repo)

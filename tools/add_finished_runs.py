@@ -16,6 +16,9 @@ tracked gets that file's removal staged (``git rm --cached``; ``repose.py`` dele
 run ends ok). Superseded folders and failed runs without a compact state are left alone.
 Nothing is committed: ``git commit`` is yours, with the regenerated tables beside it.
 
+It prints the largest in-flight compact state's size, and warns (staging it all the
+same) of one over :data:`STATE_MAX_BYTES`.
+
 Exit status: 0 staged (or nothing to stage); 1 a file over the limit (nothing staged);
 2 bad input.
 """
@@ -33,6 +36,9 @@ from analysis.layout import (COMPACT_STATE, DRIVER_LOG, INPUT_JSON, PARAMS_JSON,
 # Of an in-flight run: its compact state and the small files beside it (logs, echoes).
 IN_FLIGHT_FILES = (COMPACT_STATE, TRACE_CSV, YADE_LOG, DRIVER_LOG, INPUT_JSON, PARAMS_JSON)
 MAX_BYTES = 5 * 1024 * 1024
+# A committed compact state's limit (issue 32; docs/speed.md): over it, a warning, but it is
+# staged all the same -- it is what lets the run continue on another machine.
+STATE_MAX_BYTES = 2 * 1024 * 1024
 
 
 def _ok(result: Path) -> bool:
@@ -108,6 +114,12 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: {f} is {f.stat().st_size / 2**20:.1f} MB, over the {MAX_BYTES // 2**20} MB limit; "
                   "nothing staged", file=sys.stderr)
         return 1
+    states = [f for f in fly_stage if f.name == COMPACT_STATE]
+    for f in states:
+        if f.stat().st_size > STATE_MAX_BYTES:
+            print(f"warning: {f} is {f.stat().st_size / 2**20:.2f} MB, over the {STATE_MAX_BYTES // 2**20} MB "
+                  "a compact state may take; staged all the same (the run continues from it)", file=sys.stderr)
+    largest = max((f.stat().st_size for f in states), default=0)
     verb = "would stage" if a.dry_run else "staged"
     for f in stage:
         print(f"{verb}: {f}")
@@ -127,7 +139,8 @@ def main(argv: list[str] | None = None) -> int:
                 return 2
     print(f"{len(runs)} finished runs, {len(stage)} files "
           f"{'to stage' if a.dry_run else 'staged'}, {len(other)} left out; {len(flying)} runs in flight, "
-          f"{len(fly_stage)} of their files {'to stage' if a.dry_run else 'staged'}; {len(drop)} compact states "
+          f"{len(fly_stage)} of their files {'to stage' if a.dry_run else 'staged'} (largest compact state "
+          f"{largest / 2**20:.2f} MB); {len(drop)} compact states "
           f"of finished runs {'to remove' if a.dry_run else 'removed'} from the index")
     return 0
 
