@@ -62,7 +62,8 @@ def test_compact_resume_leaves_out_a_contact_whose_grain_has_left_its_facet(tmp_
     off the facet: the case that stopped both full-size proof runs resuming at t = 0.70 s)
     resumes, without that contact, bit for bit as the checkpoint resume over the 0.01 s window."""
     res = driver("compare", write_params(tmp_path / "in.json", **FLOW), tmp_path / "run", 0.14, 100, 20000)
-    assert res["contacts_off_facet"] >= 1 and res["contacts_dropped"] == res["contacts_off_facet"], res
+    # Off the facet's plane is enough to have left it, not needed (a sphere beside an edge).
+    assert res["contacts_off_facet"] >= 1 and res["contacts_dropped"] >= res["contacts_off_facet"], res
     assert res["restored_equal"], res  # the contacts restored plus those left out are the contacts saved
     assert res["first_difference_compact_vs_checkpoint"] is None, res
     assert res["ke_compact_j"] == res["ke_checkpoint_j"]
