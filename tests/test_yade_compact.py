@@ -57,14 +57,16 @@ def test_compact_resume_continues_as_the_checkpoint_resume(tmp_path: Path) -> No
 
 
 @pytest.mark.yade
-def test_compact_resume_leaves_out_a_contact_whose_grain_has_left_its_facet(tmp_path: Path) -> None:
+def test_compact_resume_of_a_contact_whose_grain_has_left_its_facet(tmp_path: Path) -> None:
     """A state saved as a grain leaves the chassis (its contact still real, its sphere already
     off the facet: the case that stopped both full-size proof runs resuming at t = 0.70 s)
-    resumes, without that contact, bit for bit as the checkpoint resume over the 0.01 s window."""
+    resumes with that contact virtual, in its place: after one step the same interactions in
+    the same order as the checkpoint resume, and bit for bit as it over the 0.01 s window."""
     res = driver("compare", write_params(tmp_path / "in.json", **FLOW), tmp_path / "run", 0.14, 100, 20000)
     # Off the facet's plane is enough to have left it, not needed (a sphere beside an edge).
-    assert res["contacts_off_facet"] >= 1 and res["contacts_dropped"] >= res["contacts_off_facet"], res
-    assert res["restored_equal"], res  # the contacts restored plus those left out are the contacts saved
+    assert res["contacts_off_facet"] >= 1 and res["contacts_virtual"] >= res["contacts_off_facet"], res
+    assert res["restored_equal"], res  # the contacts restored plus those made virtual are the contacts saved
+    assert res["same_interactions_after_first_step"], res
     assert res["first_difference_compact_vs_checkpoint"] is None, res
     assert res["ke_compact_j"] == res["ke_checkpoint_j"]
 
@@ -135,7 +137,7 @@ def test_pair_check_of_a_run_folder(killed: Path, tmp_path: Path) -> None:
     and resumes both alike over 100 steps."""
     res = driver("pair", killed / "in.json", tmp_path / "pair", killed / "run", 100)
     assert res["t_saved_s"] == pytest.approx(0.05, abs=0.001) and res["steps"] == 100, res
-    assert res["first_difference_compact_vs_checkpoint"] is None, res
+    assert res["same_interactions_after_first_step"] and res["first_difference_compact_vs_checkpoint"] is None, res
 
 
 @pytest.mark.yade

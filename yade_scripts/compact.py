@@ -166,11 +166,11 @@ def restore(path: Path, run) -> dict:
     rebuilt from its creation pose in id order, with placeholders for the ids of erased
     grains, then set to its saved state with its members moved as ``Clump::moveMembers``
     does; the engines go back in with their PyRunner counters; every real contact is made
-    again with ``utils.createInteraction`` and given its saved state, but for one whose
-    sphere has left its facet since (:func:`_left_its_facet`: the law would erase it at the
-    next step without a force).
+    again with ``utils.createInteraction``, in the saved order, and given its saved state;
+    one whose sphere has left its facet since is made virtual, without geometry or physics
+    (:func:`_left_its_facet`: the law resets it at the next step without a force).
 
-    Returns the header (``meta``) with ``contacts_dropped``, the number left out; raises
+    Returns the header (``meta``) with ``contacts_virtual``, the number made virtual; raises
     :class:`CompactStateError` naming the file when the state does not fit this run
     (parameters, time step, ids).
     """
@@ -241,13 +241,14 @@ def restore(path: Path, run) -> dict:
     for (_, e), (it, virt, done) in zip(runners, a["engine_counters"].tolist()):
         e.iterLast, e.virtLast, e.nDone = int(it), virt, int(done)
 
-    dropped = 0
+    virtual = 0
     for k, (id1, id2) in enumerate(a["contact_ids"].tolist()):
         try:
             i = utils.createInteraction(id1, id2)
         except Exception as exc:
             if _left_its_facet(O, id1, id2):
-                dropped += 1
+                utils.createInteraction(id1, id2, True)  # virtualI: its place in the order kept
+                virtual += 1
                 continue
             raise bad(f"contact {id1}-{id2} cannot be made again ({exc})") from None
         i.geom.normal = V(*a["contact_normal"][k].tolist())
@@ -261,7 +262,7 @@ def restore(path: Path, run) -> dict:
     run.state = state
     run.rng = run.np.random.default_rng()
     run.rng.bit_generator.state = state["rng"]
-    meta["contacts_dropped"] = dropped
+    meta["contacts_virtual"] = virtual
     return meta
 
 
@@ -270,13 +271,16 @@ def _left_its_facet(O, id1: int, id2: int) -> bool:
 
     The state is saved after ``NewtonIntegrator`` has moved the grains, so a real contact
     may be one whose sphere has just left a facet (3e-11 to 4e-8 m off the chassis in the
-    full-size proof runs at t = 0.70 s).  The uninterrupted run recomputes its geometry at
-    the next step, finds ``penetrationDepth < 0`` and ``Law2_ScGeom_MindlinPhys_Mindlin``
-    erases it with no force (``neverErase`` is off); forced or not,
-    ``Ig2_Facet_Sphere_ScGeom::go`` makes no new facet contact at ``penetrationDepth <= 0``
-    (YADE 2023.02a, pkg/dem/Ig2_Facet_Sphere_ScGeom.cpp and HertzMindlin.cpp).  So such a
-    contact is left out and the run continues as the uninterrupted one; any other refusal
-    is an error.
+    full-size proof runs at t = 0.70 s).  Forced or not, ``Ig2_Facet_Sphere_ScGeom::go``
+    makes no new facet contact at ``penetrationDepth <= 0``; the uninterrupted run
+    recomputes the old one's geometry at the next step, finds ``penetrationDepth < 0``,
+    and ``Law2_ScGeom_MindlinPhys_Mindlin`` has it reset, with no force (``neverErase`` is
+    off), to a virtual interaction that stays at its place in the container (YADE
+    2023.02a, pkg/dem/Ig2_Facet_Sphere_ScGeom.cpp and HertzMindlin.cpp).  A virtual
+    interaction made at once in its place gives the same next step; made later by the
+    collider at the end of the container, it would change the order in which that grain's
+    forces are summed once it touches again (seen at full size: a difference of 3e-20
+    after 33 steps).  Any other refusal is an error.
     """
     from yade.wrapper import Facet, Sphere
 

@@ -18,8 +18,9 @@ difference after ``STEPS`` steps, and each continuation's kinetic energy
 
 ``pair``: copies a live run's YADE checkpoint and compact state of one instant from
 RUN_FOLDER (PARAMS: its ``input.json``) and resumes each for STEPS steps; the last stdout
-line is JSON with the first step at which they differ (``null``: never), the contacts
-left out (``compact._left_its_facet``) and the state's size.
+line is JSON with the first step at which they differ (``null``: never), whether their
+interactions after the first step are the same in the same order, the contacts made
+virtual (``compact._left_its_facet``) and the state's size.
 
 ``size``: runs the run of PARAMS to its stop (its end state), writes OUTDIR/state.npz and
 prints its size with the compressed bytes of the grain arrays, the contact arrays and the
@@ -67,13 +68,17 @@ def snapshot(run):
     return ids, np.array(rows)
 
 
-def follow(run, steps: int) -> tuple[list, float]:
-    """Snapshots after each of ``steps`` steps, and the kinetic energy at the end."""
-    out = []
-    for _ in range(steps):
+def follow(run, steps: int) -> tuple[list, float, list]:
+    """Snapshots after each of ``steps`` steps, the kinetic energy at the end, and every
+    interaction after the first step as ``(id1, id2, real)`` in the container's order (the
+    order in which the forces on a grain are summed)."""
+    out, first = [], []
+    for k in range(steps):
         run.O.step()  # O.run(1, True) polls: 40 ms a call
         out.append(snapshot(run))
-    return out, float(run.Q.utils.kineticEnergy())
+        if k == 0:
+            first = [(i.id1, i.id2, i.isReal) for i in run.O.interactions.all(False)]
+    return out, float(run.Q.utils.kineticEnergy()), first
 
 
 def first_difference(a: list, b: list) -> int | None:
@@ -126,22 +131,23 @@ def compare(p: dict, out: Path, mid_s: float, steps: int, off_facet_within: int 
     meta, data = compact.load(out / "saved.npz")
     window = int(round(0.01 / O.dt))
     saved_at = (O.iter, O.time, len(run.state["grains"]), O.interactions.countReal(), run.state["generated"])
-    uninterrupted, ke_u = follow(run, window)
+    uninterrupted, ke_u, _ = follow(run, window)
 
     run = new_run(p, out)
     run.resume(out / "saved.yade.gz")
-    from_checkpoint, ke_c = follow(run, window)
+    from_checkpoint, ke_c, order_c = follow(run, window)
 
     run = new_run(p, out)
-    dropped = run.restore(out / "saved.npz")["contacts_dropped"]
-    restored_at = (O.iter, O.time, len(run.state["grains"]), O.interactions.countReal() + dropped,
+    virtual = run.restore(out / "saved.npz")["contacts_virtual"]
+    restored_at = (O.iter, O.time, len(run.state["grains"]), O.interactions.countReal() + virtual,
                    run.state["generated"])
-    from_compact, ke_s = follow(run, window)
+    from_compact, ke_s, order_s = follow(run, window)
 
     (ia, xa), (ib, xb) = from_checkpoint[steps - 1], from_compact[steps - 1]
     return {"step_saved": saved_at[0], "t_saved_s": saved_at[1], "grains": saved_at[2], "contacts": saved_at[3],
             "generated": saved_at[4], "restored_equal": list(saved_at) == list(restored_at),
-            "contacts_off_facet": contacts_off_facet, "contacts_dropped": dropped,
+            "contacts_off_facet": contacts_off_facet, "contacts_virtual": virtual,
+            "same_interactions_after_first_step": order_c == order_s,
             "steps": steps, "window_steps": window, "size_bytes": (out / "saved.npz").stat().st_size,
             "first_difference_compact_vs_checkpoint": first_difference(from_checkpoint, from_compact),
             "first_difference_checkpoint_vs_uninterrupted": first_difference(uninterrupted, from_checkpoint),
@@ -168,12 +174,13 @@ def pair(p: dict, out: Path, run_folder: Path, steps: int) -> dict:
     else:
         raise SystemExit(f"{run_folder}: no checkpoint and compact state of the same instant")
     t_saved, contacts = run.O.time, run.O.interactions.countReal()
-    from_checkpoint, _ = follow(run, steps)
+    from_checkpoint, _, order_c = follow(run, steps)
     run = new_run(p, out)
-    dropped = run.restore(out / "saved.npz")["contacts_dropped"]
-    from_compact, _ = follow(run, steps)
+    virtual = run.restore(out / "saved.npz")["contacts_virtual"]
+    from_compact, _, order_s = follow(run, steps)
     return {"t_saved_s": t_saved, "grains": len(from_compact[0][0]), "contacts": contacts,
-            "contacts_dropped": dropped, "size_bytes": (out / "saved.npz").stat().st_size, "steps": steps,
+            "contacts_virtual": virtual, "size_bytes": (out / "saved.npz").stat().st_size, "steps": steps,
+            "same_interactions_after_first_step": order_c == order_s,
             "first_difference_compact_vs_checkpoint": first_difference(from_checkpoint, from_compact)}
 
 

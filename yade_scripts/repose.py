@@ -192,8 +192,8 @@ class Repose:
             raise ResumeError(str(exc)) from None
         O = self.O
         notes = f"; {meta['poses_missing']} grains without their creation pose" if meta["poses_missing"] else ""
-        if meta["contacts_dropped"]:  # compact._left_its_facet: the law would erase them at the next step
-            notes += f"; {meta['contacts_dropped']} contacts of grains that had left a facet left out"
+        if meta["contacts_virtual"]:  # compact._left_its_facet: the law would reset them at the next step
+            notes += f"; {meta['contacts_virtual']} contacts of grains that had left a facet made virtual"
         self.log(f"resumed from the compact state {path.name} at t = {O.time:.4f} s, step {O.iter}, "
                  f"{self.state['generated']} grains generated ({len(self.state['grains'])} alive, "
                  f"{O.interactions.countReal()} contacts){notes}")
