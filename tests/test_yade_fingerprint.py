@@ -67,11 +67,13 @@ def test_resume_under_another_model_is_refused_unless_allowed(tmp_path: Path) ->
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     ckpt = out / "checkpoint.yade.gz"
     deadline = time.time() + 300
-    while not ckpt.exists() and time.time() < deadline and proc.poll() is None:
+    # state.npz is written right after the checkpoint: waiting for the checkpoint alone, a
+    # loaded machine once killed the run between the two.
+    while not (out / "state.npz").exists() and time.time() < deadline and proc.poll() is None:
         time.sleep(0.2)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    assert ckpt.exists() and not (out / "result.json").exists()
+    assert ckpt.exists() and (out / "state.npz").exists() and not (out / "result.json").exists()
 
     with open(code / "quinoa.py", "a") as fh:
         fh.write("# a change of the physics code between two segments\n")
