@@ -92,7 +92,7 @@ def off_facet(run) -> int:
     """Real facet contacts whose sphere's centre is farther from the facet's plane than its radius.
 
     Such a sphere has left the facet (its penetration is negative whether it touches the
-    face, an edge or a vertex); the law erases the contact at the next step.
+    face, an edge or a vertex); the law resets the contact at the next step.
     """
     from yade.wrapper import Facet, Sphere
 
