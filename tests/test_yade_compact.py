@@ -162,3 +162,14 @@ def test_truncated_state_or_checkpoint_is_refused(killed: Path, tmp_path: Path) 
     assert f"{run / 'checkpoint.yade.gz'}: not a readable YADE checkpoint" in cp.stderr
     assert "move it aside to resume from state.npz" in cp.stderr
     assert (run / "checkpoint.yade.gz").stat().st_size == len(ckpt) // 2 and (run / "state.npz").exists()
+
+
+@pytest.mark.yade
+def test_bad_arguments_of_the_checks_are_refused(tmp_path: Path) -> None:
+    """Exit 2 naming the argument, no traceback: a negative OFF_FACET_WITHIN, a RUN_FOLDER without its files."""
+    params = write_params(tmp_path / "in.json", **FLOW)
+    for args, says in ((("compare", params, tmp_path / "c", 0.14, 100, -5), "OFF_FACET_WITHIN is -5; allowed"),
+                       (("pair", params, tmp_path / "p", tmp_path, 100), "has no checkpoint.yade.gz")):
+        cp = subprocess.run([str(YADE_PYTHON), str(YADE_SCRIPTS / "compact_checks.py"), *map(str, args)],
+                            capture_output=True, text=True, timeout=120)
+        assert cp.returncode == 2 and says in cp.stderr and "Traceback" not in cp.stderr, cp.stderr[-2000:]

@@ -116,15 +116,16 @@ def compare(p: dict, out: Path, mid_s: float, steps: int, off_facet_within: int 
     O = run.O
     n_mid = int(round(mid_s / O.dt))
     O.run(n_mid, True)
+    contacts_off_facet = off_facet(run)
     for _ in range(off_facet_within):  # on to the first step that saves a sphere just off its facet
-        if off_facet(run):
+        if contacts_off_facet:
             break
         O.step()
+        contacts_off_facet = off_facet(run)
     if run.state["stop_reason"] is not None:
         raise SystemExit(f"the run stopped ({run.state['stop_reason']}) before {mid_s} s")
-    if off_facet_within and not off_facet(run):
+    if off_facet_within and not contacts_off_facet:
         raise SystemExit(f"no real contact had left its facet within {off_facet_within} steps of {mid_s} s")
-    contacts_off_facet = off_facet(run)
     run.checkpoint()
     shutil.copy(out / R.CHECKPOINT, out / "saved.yade.gz")
     shutil.copy(out / R.STATE, out / "saved.npz")
@@ -223,9 +224,18 @@ def main(argv: list[str]) -> int:
     p = R.P.resolve(raw)
     out.mkdir(parents=True, exist_ok=True)
     if mode == "compare":
-        res = compare(p, out, float(argv[3]), int(argv[4]), *map(int, argv[5:6]))
+        within = int(argv[5]) if len(argv) > 5 else 0
+        if within < 0:
+            print(f"error: OFF_FACET_WITHIN is {within}; allowed: an integer >= 0", file=sys.stderr)
+            return 2
+        res = compare(p, out, float(argv[3]), int(argv[4]), within)
     elif mode == "pair":
-        res = pair(p, out, Path(argv[3]), int(argv[4]))
+        folder = Path(argv[3])
+        for name in (R.CHECKPOINT, R.STATE):
+            if not (folder / name).is_file():
+                print(f"error: RUN_FOLDER {folder} has no {name}: not a live run on this machine", file=sys.stderr)
+                return 2
+        res = pair(p, out, folder, int(argv[4]))
     elif mode == "size":
         res = size(p, out, Path(argv[3]) if len(argv) > 3 else None, *map(int, argv[4:5]))
     else:
