@@ -62,7 +62,7 @@ def test_a_file_over_5_mb_stops_it_with_nothing_staged(tmp_path: Path) -> None:
     run_folder(repo / "results" / "a", "ok")
     run_folder(repo / "results" / "b", "ok")
     with open(repo / "results" / "b" / "heap.csv", "wb") as fh:
-        fh.truncate(5 * 1024 * 1024 + 1)
+        fh.truncate(5_000_001)  # one byte over 5 MB (10**6 bytes each)
     cp = tool("results", cwd=repo)
     assert cp.returncode == 1 and "results/b/heap.csv is 5.0 MB, over the 5 MB limit" in cp.stderr
     assert "Traceback" not in cp.stderr and staged(repo) == set()
@@ -123,7 +123,7 @@ def test_an_in_flight_file_over_5_mb_stops_it_with_nothing_staged(tmp_path: Path
     run_folder(repo / "results" / "done", "ok")
     in_flight_folder(repo / "results" / "big")
     with open(repo / "results" / "big" / "state.npz", "wb") as fh:
-        fh.truncate(5 * 1024 * 1024 + 1)
+        fh.truncate(5_000_001)  # one byte over 5 MB (10**6 bytes each)
     cp = tool("results", cwd=repo)
     assert cp.returncode == 1 and "results/big/state.npz is 5.0 MB, over the 5 MB limit" in cp.stderr
     assert staged(repo) == set()
@@ -134,9 +134,21 @@ def test_an_in_flight_compact_state_over_2_mb_is_staged_with_a_warning(tmp_path:
     git(tmp_path, "init", "-q", str(repo))
     in_flight_folder(repo / "results" / "big")
     with open(repo / "results" / "big" / "state.npz", "wb") as fh:
-        fh.truncate(2 * 1024 * 1024 + 1)
+        fh.truncate(2_000_001)
     cp = tool("results", cwd=repo)
     assert cp.returncode == 0, cp.stderr
     assert "warning: results/big/state.npz is 2.00 MB, over the 2 MB a compact state may take" in cp.stderr
     assert "(largest compact state 2.00 MB)" in cp.stdout
     assert "results/big/state.npz" in staged(repo)
+
+
+def test_a_compact_state_of_exactly_2_mb_is_within_the_limit(tmp_path: Path) -> None:
+    # 2 MB is 2,000,000 bytes (decimal, as the rule is written), not 2 MiB = 2,097,152.
+    repo = tmp_path / "repo"
+    git(tmp_path, "init", "-q", str(repo))
+    in_flight_folder(repo / "results" / "edge")
+    with open(repo / "results" / "edge" / "state.npz", "wb") as fh:
+        fh.truncate(2_000_000)
+    cp = tool("results", cwd=repo)
+    assert cp.returncode == 0 and "warning" not in cp.stderr, cp.stderr
+    assert "(largest compact state 2.00 MB)" in cp.stdout

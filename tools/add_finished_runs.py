@@ -35,10 +35,12 @@ from analysis.layout import (COMPACT_STATE, DRIVER_LOG, INPUT_JSON, PARAMS_JSON,
 
 # Of an in-flight run: its compact state and the small files beside it (logs, echoes).
 IN_FLIGHT_FILES = (COMPACT_STATE, TRACE_CSV, YADE_LOG, DRIVER_LOG, INPUT_JSON, PARAMS_JSON)
-MAX_BYTES = 5 * 1024 * 1024
+# Sizes in decimal megabytes (1 MB = 10**6 bytes), as the limits are written in the rules.
+MB = 1_000_000
+MAX_BYTES = 5 * MB
 # A committed compact state's limit (issue 32; docs/speed.md): over it, a warning, but it is
 # staged all the same -- it is what lets the run continue on another machine.
-STATE_MAX_BYTES = 2 * 1024 * 1024
+STATE_MAX_BYTES = 2 * MB
 
 
 def _ok(result: Path) -> bool:
@@ -111,13 +113,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"left out (not a run file): {f}")
     if big or fly_big:
         for f in big + fly_big:
-            print(f"error: {f} is {f.stat().st_size / 2**20:.1f} MB, over the {MAX_BYTES // 2**20} MB limit; "
+            print(f"error: {f} is {f.stat().st_size / MB:.1f} MB, over the {MAX_BYTES // MB} MB limit; "
                   "nothing staged", file=sys.stderr)
         return 1
     states = [f for f in fly_stage if f.name == COMPACT_STATE]
     for f in states:
         if f.stat().st_size > STATE_MAX_BYTES:
-            print(f"warning: {f} is {f.stat().st_size / 2**20:.2f} MB, over the {STATE_MAX_BYTES // 2**20} MB "
+            print(f"warning: {f} is {f.stat().st_size / MB:.2f} MB, over the {STATE_MAX_BYTES // MB} MB "
                   "a compact state may take; staged all the same (the run continues from it)", file=sys.stderr)
     largest = max((f.stat().st_size for f in states), default=0)
     verb = "would stage" if a.dry_run else "staged"
@@ -140,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{len(runs)} finished runs, {len(stage)} files "
           f"{'to stage' if a.dry_run else 'staged'}, {len(other)} left out; {len(flying)} runs in flight, "
           f"{len(fly_stage)} of their files {'to stage' if a.dry_run else 'staged'} (largest compact state "
-          f"{largest / 2**20:.2f} MB); {len(drop)} compact states "
+          f"{largest / MB:.2f} MB); {len(drop)} compact states "
           f"of finished runs {'to remove' if a.dry_run else 'removed'} from the index")
     return 0
 
