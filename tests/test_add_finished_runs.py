@@ -117,24 +117,26 @@ def test_in_flight_compact_states_are_staged_and_dropped_once_finished(tmp_path:
     assert "1 compact states of finished runs removed from the index" in cp.stdout
 
 
-def test_an_in_flight_file_over_5_mb_stops_it_with_nothing_staged(tmp_path: Path) -> None:
+def repo_with_a_state_of(tmp_path: Path, size: int) -> Path:
+    """A repository whose one in-flight run, ``results/big``, has a compact state of ``size`` bytes."""
     repo = tmp_path / "repo"
     git(tmp_path, "init", "-q", str(repo))
-    run_folder(repo / "results" / "done", "ok")
     in_flight_folder(repo / "results" / "big")
     with open(repo / "results" / "big" / "state.npz", "wb") as fh:
-        fh.truncate(5_000_001)  # one byte over 5 MB (10**6 bytes each)
+        fh.truncate(size)
+    return repo
+
+
+def test_an_in_flight_file_over_5_mb_stops_it_with_nothing_staged(tmp_path: Path) -> None:
+    repo = repo_with_a_state_of(tmp_path, 5_000_001)  # one byte over 5 MB (10**6 bytes each)
+    run_folder(repo / "results" / "done", "ok")
     cp = tool("results", cwd=repo)
     assert cp.returncode == 1 and "results/big/state.npz is 5.0 MB, over the 5 MB limit" in cp.stderr
     assert staged(repo) == set()
 
 
 def test_an_in_flight_compact_state_over_2_mb_is_staged_with_a_warning(tmp_path: Path) -> None:
-    repo = tmp_path / "repo"
-    git(tmp_path, "init", "-q", str(repo))
-    in_flight_folder(repo / "results" / "big")
-    with open(repo / "results" / "big" / "state.npz", "wb") as fh:
-        fh.truncate(2_000_001)
+    repo = repo_with_a_state_of(tmp_path, 2_000_001)
     cp = tool("results", cwd=repo)
     assert cp.returncode == 0, cp.stderr
     assert "warning: results/big/state.npz is 2.00 MB, over the 2 MB a compact state may take" in cp.stderr
@@ -144,11 +146,6 @@ def test_an_in_flight_compact_state_over_2_mb_is_staged_with_a_warning(tmp_path:
 
 def test_a_compact_state_of_exactly_2_mb_is_within_the_limit(tmp_path: Path) -> None:
     # 2 MB is 2,000,000 bytes (decimal, as the rule is written), not 2 MiB = 2,097,152.
-    repo = tmp_path / "repo"
-    git(tmp_path, "init", "-q", str(repo))
-    in_flight_folder(repo / "results" / "edge")
-    with open(repo / "results" / "edge" / "state.npz", "wb") as fh:
-        fh.truncate(2_000_000)
-    cp = tool("results", cwd=repo)
+    cp = tool("results", cwd=repo_with_a_state_of(tmp_path, 2_000_000))
     assert cp.returncode == 0 and "warning" not in cp.stderr, cp.stderr
     assert "(largest compact state 2.00 MB)" in cp.stdout
