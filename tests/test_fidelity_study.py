@@ -255,6 +255,26 @@ def test_pass_share_is_the_pla_pass_cpu_over_the_run_cpu_per_group() -> None:
     assert fidelity.pass_share(t, "modulus").empty  # no run of that study
 
 
+def test_cost_ratio_pairs_each_run_with_its_reference_seed() -> None:
+    """Hand-computed: `fast` wall 50, 30, 80 s over `paper`'s 100 s -> median 0.5, range 0.3-0.8;
+    steps 10, 20, 30 over 20 -> 0.5, 1.0, 1.5; a seed whose `paper` run failed is no pair."""
+    t = runs_table(np.zeros(4), np.full(4, 30.0))
+    fast, paper = t["group"] == "fast", t["group"] == "paper"
+    t.loc[fast, "wall_time_s"] = [50.0, 30.0, 80.0, 1.0]
+    t.loc[paper, "wall_time_s"] = 100.0
+    t["steps"] = np.where(fast, 0.0, 20.0)
+    t.loc[fast, "steps"] = [10.0, 20.0, 30.0, 1.0]
+    t.loc[paper & (t["run_id"] == "low_s4"), "status"] = "failed"
+    r = fidelity.cost_ratio(t, "profile").set_index("group").loc["fast"]
+    assert r["pairs"] == 3
+    assert [r["wall_time_s_median"], r["wall_time_s_min"], r["wall_time_s_max"]] == pytest.approx([0.5, 0.3, 0.8])
+    assert [r["steps_median"], r["steps_min"], r["steps_max"]] == pytest.approx([1.0, 0.5, 1.5])
+    assert "cpu_time_s_median" not in r  # not logged: not shown
+    line = fidelity._cost_lines(fidelity.cost_ratio(t, "profile"), "paper")[0]
+    assert "fast at the low point, 3 pairs: wall 0.50 (0.30–0.80), steps 1.00 (0.50–1.50)" in line
+    assert fidelity.cost_ratio(t, "modulus").empty
+
+
 def test_run_rows_show_the_effective_profile_and_fall_back_for_old_runs() -> None:
     """A `fast` run with `mid`'s moduli (the profile check's runs) records profile `fast`; the table shows `mid`."""
     t = pd.DataFrame({"study": "profile", "status": "ok", "run_id": ["a", "b", "c"],

@@ -292,6 +292,48 @@ def _pass_lines(share: pd.DataFrame) -> list[str]:
             + "; ".join(parts) + ".", ""]
 
 
+COST_COLUMNS = {"wall_time_s": "wall", "cpu_time_s": "CPU", "steps": "steps"}
+
+
+def cost_ratio(runs: pd.DataFrame, study: str) -> pd.DataFrame:
+    """Each group's run cost over its reference's, paired by seed (``run_id``), per point.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per point and non-reference group with a finished pair: ``point``, ``group``,
+        ``pairs``, and for each cost c of ``wall_time_s`` [s], ``cpu_time_s`` [s], ``steps``
+        the ratio group / reference over the pairs [1]: ``c_median``, ``c_min``, ``c_max``.
+        Only comparable within one machine: the runs' processors are in their segments.
+    """
+    ok = runs[(runs["study"] == study) & (runs["status"] == "ok")]
+    rows = []
+    for point, sub in ok.groupby("point", sort=False):
+        ref = sub[sub["group"] == STUDIES[study].reference].set_index("run_id")
+        for group, g in sub[sub["group"] != STUDIES[study].reference].groupby("group", sort=False):
+            g = g.set_index("run_id")
+            row: dict[str, Any] = {"point": point, "group": group}
+            for c in COST_COLUMNS:
+                if c not in g or c not in ref:
+                    continue
+                r = (g[c].astype(float) / ref[c].astype(float)).dropna()
+                row |= {"pairs": len(r), f"{c}_median": r.median(), f"{c}_min": r.min(), f"{c}_max": r.max()}
+            if row.get("pairs"):
+                rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _cost_lines(ratio: pd.DataFrame, reference: str) -> list[str]:
+    if ratio.empty:
+        return []
+    parts = [f"{r['group']} at the {r['point']} point, {r['pairs']} pairs: "
+             + ", ".join(f"{name} {r[c + '_median']:.2f} ({r[c + '_min']:.2f}–{r[c + '_max']:.2f})"
+                         for c, name in COST_COLUMNS.items() if c + "_median" in r and pd.notna(r[c + "_median"]))
+             for _, r in ratio.iterrows()]
+    return [f"Cost against `{reference}`, paired by seed (group / reference per pair, median and range; "
+            "comparable within one machine only, see the segments): " + "; ".join(parts) + ".", ""]
+
+
 def _cell(v: Any, count: bool = False) -> str:
     if isinstance(v, (float, np.floating)):
         if not np.isfinite(v):
@@ -308,7 +350,8 @@ def markdown(table: pd.DataFrame, trend: dict[str, float] | None = None,
     -------
     str
         Markdown: each study's :func:`~analysis.fidelity_studies.comparison_lines`, then the
-        rolling pass's CPU share (with ``runs``), the calibrated point's runs and the modulus
+        rolling pass's CPU share and the cost against the reference (with ``runs``), the
+        calibrated point's runs and the modulus
         trend (with ``trend``).
     """
     lines = ["# Fidelity of the softened profiles", "",
@@ -319,6 +362,7 @@ def markdown(table: pd.DataFrame, trend: dict[str, float] | None = None,
         lines += [*comparison_lines(str(study), sub, "##"), ""]
         if runs is not None:
             lines += _pass_lines(pass_share(runs, study))
+            lines += _cost_lines(cost_ratio(runs, study), STUDIES[study].reference)
         if study == "calibrated" and runs is not None:
             lines += ["Each run:", "", *_run_lines(run_rows(runs, "calibrated"))]
         if study == "modulus" and trend is not None:
