@@ -90,13 +90,16 @@ def has_readings(trace: pd.DataFrame) -> bool:
 
 
 def model_of(res: dict[str, Any]) -> str:
-    """What a run ran, in a few words: recorded profile, quinoa modulus, rolling record, commit."""
+    """What a run ran, in a few words: profile, quinoa modulus, rolling model, step, threshold, commit."""
     p = res["params"]
     rolling = "rolling caps recorded" if res.get("rolling") else "no rolling record (older model)"
     commit = (res.get("provenance") or {}).get("commit")
+    changed = (", continued under --allow-model-change (marked model_changed)"
+               if res.get("model_changed") else "")
     return (f"profile `{res.get('profile')}`, E_q = {p.get('young_quinoa', float('nan')) / 1e6:g} MPa, "
-            f"rolling_fix_period {p.get('rolling_fix_period', 'n/a')}, {rolling}"
-            + (f", commit {commit[:7]}" if commit else ""))
+            f"rolling_model {p.get('rolling_model', 'n/a')}, rolling_fix_period {p.get('rolling_fix_period', 'n/a')}, "
+            f"{rolling}, {p.get('timestep_fraction', float('nan')):g} T_R, stopped at ke_threshold "
+            f"{p.get('ke_threshold', float('nan')):g}" + (f", commit {commit[:7]}" if commit else "") + changed)
 
 
 def _kw(res: dict[str, Any]) -> dict[str, Any]:
@@ -174,37 +177,47 @@ def _f(x: float, nd: int = 3) -> str:
     return "–" if pd.isna(x) else f"{x:+.{nd}f}"
 
 
+def _n(x: float, fmt: str) -> str:
+    """``x`` in ``fmt``, or a dash where it is unknown (no stop)."""
+    return "–" if pd.isna(x) else format(x, fmt)
+
+
+def _short(run: str) -> str:
+    """A run's folder and the folder above it (``default/paper_s1``): the name alone is ambiguous."""
+    return "/".join(Path(run).parts[-2:])
+
+
 def render(a: dict[str, Any]) -> str:
     ch, t = a["choice"], a["table"]
     thr = "none" if ch.threshold is None else f"{ch.threshold:g}"
     own = ", ".join(f"{x:g}" for x in sorted({r["params"]["ke_threshold"] for r in a["judged"]}))
+    funnel = ", ".join(f"{x:g}" for x in sorted({_kw(r)["funnel_left"] for r in a["judged"]}))
     L = [f"<!-- made by: {COMMAND} -->", "# Rest threshold from the full-size traces", "",
          f"Command: `{COMMAND}` (module `analysis/stats/rest.py`; docs/model.md \"Generation and stop\").", "",
          f"**Chosen `ke_threshold` = {thr}** (kinetic energy per grain / (m g L)), rest window "
          f"{a['window']:g} s: the largest candidate whose stop keeps the apex reading (Eq. 1) within "
          f"{ch.apex_tol:g}° and the flank fit within {ch.flank_tol:g}° of the run's final readings on every "
-         f"full-size trace with readings. Candidates: {', '.join(f'{c:g}' for c in a['candidates'])}.", "",
+         f"full-size trace with readings that judges it. Candidates: {', '.join(f'{c:g}' for c in a['candidates'])}.", "",
          "Rule replayed on each trace (`rest_stop`): rows where feeding has stopped (readings logged, "
          "generated count no longer rising) and the funnel is empty but for the run's `funnel_left_fraction` of "
-         "the grains fed (`in_funnel` at most that; 0 for the runs judged here, made before the setting) count when "
-         "`ke_norm` < threshold; the stop is the first counting row 0.05 s or more after the start of an "
+         f"the grains fed (`in_funnel` at most that; {funnel} for the runs judged here, 0 for those made before "
+         "the setting) count when `ke_norm` < threshold; the stop is the first counting row 0.05 s or more after the start of an "
          "unbroken run of counting rows. The trace has a row every 0.02 s and the run checks every "
          "0.005 s, so the real stop lies between the replayed stop row and the row before: both are "
          "judged (columns \"at stop\" and \"row before\"). Final readings and wall time: the run's "
          f"`result.json` (the runs stopped at {own}). A threshold at the run's own whose stop falls between the "
-         "trace's last row and the run's end is marked \"run end\" (deviation 0 by definition).", "",
-         "The judged traces ran the capped rolling spring (before the quinoa–quinoa rolling fix and EDEM's "
-         "torque) at the 20 % time step; the full-size proof runs at the paper's point under the study's "
-         "model are to confirm the threshold.", "",
+         "trace's last row and the run's end is marked \"run end\" (deviation 0 by definition); one below it "
+         "is \"not judged\" by that trace (the run ended first) and left out of that candidate's verdict.", "",
          "## Full-size traces judged", ""]
     for r in a["judged"]:
         L.append(f"- `{r['name']}`: {model_of(r)}; final apex {r[rest.APEX]:.4f}°, flank "
                  f"{r[rest.FLANK]:.4f}°, wall {r['wall_time_s']:.0f} s, simulated {r['simulated_time_s']:.3f} s.")
     L += ["", "## Per candidate (worst over the traces)", "",
-          "| threshold | traces meeting | all meet | max apex dev [°] | max flank dev [°] | wall saved [%] |",
+          "| threshold | traces meeting / judging it | all meet | max apex dev [°] | max flank dev [°] "
+          "| wall saved [%] |",
           "|---|---|---|---|---|---|"]
     for _, s in ch.summary.iterrows():
-        L.append(f"| {s['threshold']:g} | {s['traces_meeting']}/{len(a['judged'])} "
+        L.append(f"| {s['threshold']:g} | {s['traces_meeting']}/{s['traces_judged']} "
                  f"| {'yes' if s['all_meet'] else 'no'} "
                  f"| {s['max_apex_judged_deg']:.4f} | {s['max_flank_judged_deg']:.3f} "
                  f"| {100 * s['min_wall_saved_frac']:.1f}–{100 * s['max_wall_saved_frac']:.1f} |")
@@ -215,11 +228,12 @@ def render(a: dict[str, Any]) -> str:
           "| flank row before | flank max after | wall at stop [s] | wall saved [s] | saved [%] | meets |",
           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for _, r in t.iterrows():
-        L.append(f"| {Path(r['run']).name} | {r['threshold']:g} | {r['stop_at']} | {r['stop_t_s']:.3f} "
+        verdict = "not judged" if not r["judged"] else "yes" if r["meets"] else "no"
+        L.append(f"| {_short(r['run'])} | {r['threshold']:g} | {r['stop_at']} | {_n(r['stop_t_s'], '.3f')} "
                  f"| {_f(r[rest.APEX + '_dev'], 4)} | {_f(r[rest.APEX + '_dev_prev'], 4)} "
                  f"| {_f(r[rest.FLANK + '_dev'])} | {_f(r[rest.FLANK + '_dev_prev'])} "
-                 f"| {r[rest.FLANK + '_maxdev_after']:.3f} | {r['stop_wall_s']:.0f} | {r['wall_saved_s']:.0f} "
-                 f"| {100 * r['wall_saved_frac']:.1f} | {'yes' if r['meets'] else 'no'} |")
+                 f"| {_n(r[rest.FLANK + '_maxdev_after'], '.3f')} | {_n(r['stop_wall_s'], '.0f')} "
+                 f"| {_n(r['wall_saved_s'], '.0f')} | {_n(100 * r['wall_saved_frac'], '.1f')} | {verdict} |")
     if len(a["extra"]):
         L += ["", "## Full-size runs without readings in their trace (older model: wall time only)", "",
               "Not judged (no angle readings while settling). Wall time the candidate would have saved [%]:", ""]
@@ -252,7 +266,7 @@ CSV_COLUMNS = ["run", "profile", "threshold", "window_s", "stopped", "stop_at", 
                "stop_wall_s", "ke_norm_stop", "final_t_s", "final_wall_s", "wall_saved_s", "wall_saved_frac",
                "sim_saved_s"] + [f"{c}_{k}" for c in rest.READINGS
                                  for k in ("stop", "final", "dev", "dev_prev", "maxdev_after")] + [
-               "apex_judged_deg", "flank_judged_deg", "meets"]
+               "apex_judged_deg", "flank_judged_deg", "judged", "meets"]
 
 
 def csv_table(a: dict[str, Any]) -> pd.DataFrame:

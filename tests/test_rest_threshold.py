@@ -158,6 +158,25 @@ def test_the_runs_own_threshold_stops_at_its_end() -> None:
     assert rest.rest_stop(tr, 5e-5, WINDOW, run_threshold=1e-4)["stop_at"] == "none"  # below: unknown
 
 
+def test_a_run_stopped_at_its_own_threshold_does_not_judge_those_below() -> None:
+    """A proof run stopped at 1e-3 (its trace ends in the window) beside one run on to the end:
+    below 1e-3 only the second judges, so its planted drift decides; at and above 1e-3 both do."""
+    r3, r5 = first_below(1e-3), first_below(5e-4)
+    stopped = trace(n=r3 + 3)  # rows to the one before the 1e-3 stop: the run ended between rows
+    full = trace(apex_off_until=r5 + 1)  # off until 5e-4's stop rows: 5e-4 passes, 1e-3 does not
+    ch = rest.choose_threshold({"stopped": stopped, "full": full}, CANDIDATES, WINDOW,
+                               run_thresholds={"stopped": 1e-3})
+    summ = ch.summary.set_index("threshold")
+    assert ch.threshold == 5e-4
+    assert summ.loc[1e-3, "traces_judged"] == 2 and summ.loc[1e-3, "traces_meeting"] == 1
+    assert (summ.loc[[5e-4, 3e-4, 2e-4, 1e-4], "traces_judged"] == 1).all()
+    assert summ.loc[[5e-4, 3e-4, 2e-4, 1e-4], "all_meet"].all()
+    below = ch.table[(ch.table["trace"] == "stopped") & (ch.table["threshold"] < 1e-3)]
+    assert len(below) == 4 and not below["judged"].any() and (below["stop_at"] == "none").all()
+    # without its threshold the same trace counts against every candidate it never reaches
+    assert rest.choose_threshold({"stopped": stopped, "full": full}, CANDIDATES, WINDOW).threshold is None
+
+
 def test_bad_input_is_refused() -> None:
     with pytest.raises(InputError, match="missing: ke_norm"):
         rest.rest_stop(trace().drop(columns="ke_norm"), 1e-3, WINDOW)

@@ -155,7 +155,9 @@ _PAPER: dict[str, Any] = {
     "rolling_stability": 0.3,
     # Rest: the largest of 3e-3..1e-4 keeping apex within 0.05 deg, flank within 0.3 deg of final on both full-size
     # `mid` traces (calibrated_point paper_s1/s2): at 1e-3 apex <= 0.0002 deg, flank <= 0.28 deg (1.5e-3: 0.66),
-    # wall saved 10.4 % / 5.8 %. `.venv/bin/python benchmarks/rest_threshold.py` (results/rest_threshold/).
+    # wall saved 10.4 % / 5.8 %. Confirmed on the final model: proof run paper_s1 continued from t = 2.45 s to 1e-4
+    # (results/rest_threshold/continued/): at 1e-3 apex <= 0.023 deg, flank <= 0.27 deg of its final (0.29 at the
+    # run's own stop), 6.0 % of its wall saved. `.venv/bin/python benchmarks/rest_threshold.py` (results/rest_threshold/).
     "ke_threshold": 1e-3,
     "rest_window_s": 0.05,
     # One to five grains left above the outlet (most on the apex of a heap as high as the 10 mm outlet)

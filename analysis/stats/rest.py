@@ -225,10 +225,13 @@ class ThresholdChoice:
     table
         One row per (trace, candidate): ``trace`` (its name), the columns of
         :func:`rest_stop`, ``apex_judged_deg`` and ``flank_judged_deg`` (the |deviation|
-        judged, [deg], see ``judge``) and ``meets`` (bool: stopped, apex_judged <=
-        apex_tol and flank_judged <= flank_tol). Candidates in decreasing order.
+        judged, [deg], see ``judge``), ``judged`` (bool: False for a candidate below the
+        threshold the run stopped at, which its trace ended before it could show) and
+        ``meets`` (bool: judged, stopped, apex_judged <= apex_tol and flank_judged <=
+        flank_tol). Candidates in decreasing order.
     summary
-        One row per candidate: ``threshold`` [1], ``traces_meeting``, ``all_meet`` (bool),
+        One row per candidate: ``threshold`` [1], ``traces_judged``, ``traces_meeting``,
+        ``all_meet`` (bool: at least one trace judged it, and every judged trace meets it),
         ``max_apex_judged_deg``, ``max_flank_judged_deg`` [deg] (over the traces),
         ``min_wall_saved_frac``, ``max_wall_saved_frac`` [1].
     apex_tol, flank_tol
@@ -283,9 +286,11 @@ def choose_threshold(traces: Mapping[str, pd.DataFrame], candidates: Sequence[fl
     Returns
     -------
     ThresholdChoice
-        The threshold (``None`` when no candidate meets the tolerances on every trace:
-        e.g. a trace that never settles below any of them) with the per-trace table and
-        the per-candidate summary.
+        The threshold (``None`` when no candidate meets the tolerances on every trace that
+        judges it: e.g. a trace that never settles below any of them) with the per-trace
+        table and the per-candidate summary. A run stopped at rest at threshold T cannot
+        judge a candidate below T (its trace ends first): that trace is left out of that
+        candidate's verdict, not counted against it.
     """
     if not traces:
         raise InputError("choose_threshold needs at least one trace")
@@ -305,12 +310,15 @@ def choose_threshold(traces: Mapping[str, pd.DataFrame], candidates: Sequence[fl
                           run_threshold=run_thresholds.get(name), funnel_left=funnel_lefts.get(name, 0.0))
             apex, flank = _judged(r, APEX, judge), _judged(r, FLANK, judge)
             r["apex_judged_deg"], r["flank_judged_deg"] = apex, flank
-            r["meets"] = bool(r["stopped"] and apex <= apex_tol + 1e-12 and flank <= flank_tol + 1e-12)
+            own = run_thresholds.get(name)
+            r["judged"] = bool(r["stopped"] or own is None or thr >= own * (1 - 1e-9))
+            r["meets"] = bool(r["judged"] and r["stopped"] and apex <= apex_tol + 1e-12
+                              and flank <= flank_tol + 1e-12)
             r["trace"] = name
             rows.append(r)
     table = pd.DataFrame(rows)
     table = table[["trace"] + [c for c in table.columns if c != "trace"]].reset_index(drop=True)
-    table["meets"] = table["meets"].astype(bool)
+    table["meets"], table["judged"] = table["meets"].astype(bool), table["judged"].astype(bool)
 
     def _abs_max(s: pd.Series) -> float:
         a = s.abs()
@@ -318,8 +326,9 @@ def choose_threshold(traces: Mapping[str, pd.DataFrame], candidates: Sequence[fl
 
     summary = pd.DataFrame([{
         "threshold": thr,
+        "traces_judged": int(g["judged"].sum()),
         "traces_meeting": int(g["meets"].sum()),
-        "all_meet": bool(g["meets"].all()),
+        "all_meet": bool(g["judged"].any() and g.loc[g["judged"], "meets"].all()),
         "max_apex_judged_deg": _abs_max(g["apex_judged_deg"]),
         "max_flank_judged_deg": _abs_max(g["flank_judged_deg"]),
         "min_wall_saved_frac": float(g["wall_saved_frac"].min()),
