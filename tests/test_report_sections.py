@@ -460,6 +460,8 @@ def test_calibrated_point_angle_comes_from_the_committed_runs(tmp_path: Path) ->
     text = calibrated_point_angle(tmp_path)
     assert "3 full-size YADE heaps (`fast`, `calibrated_point/`)" in text
     assert "measured 26.80° against the paper's 28.32°" in text
+    top = report.build_report(tmp_path).split("## Decisions")[0]  # no stage run: a bullet of its own
+    assert "**The paper's calibrated point in YADE**: at the paper's point 3 full-size YADE heaps" in top
 
 
 def write_run(folder: Path, trace: list[tuple], final: tuple[float, float], wall: float,

@@ -93,6 +93,10 @@ def differences(study: dict, factors: pd.DataFrame, results: Path) -> list[str]:
     bias = profile_bias(results, profile)
     if bias is not None:
         out.append(bias)
+    point = calibrated_point_angle(results)
+    if point is not None and calibrated_table(study, factors) is None:  # else the calibrated values carry it
+        out.append(f"**The paper's calibrated point in YADE**: {point} (E, F, G = 0.26, 0.38, 0.08, the others "
+                   "at Table 2's middle levels).")
     if res is not None:
         p = res["params"]
         if "fake" in str(res.get("yade_version", "")):
@@ -150,7 +154,7 @@ def differences(study: dict, factors: pd.DataFrame, results: Path) -> list[str]:
                        "rolling torque applied by a pass every second step, Hertz–Mindlin without EDEM's "
                        "damping formula) that make the simulated heap match the measured angle; they are not "
                        "material properties, and they do not transfer between codes"
-                       + (f" ({point})." if (point := calibrated_point_angle(results)) else "."))
+                       + (f" ({point})." if point is not None else "."))
     v = study["verify"]["analysis"]
     if v is not None:
         verdict = ("differs significantly from" if v["significant"] else "does not differ significantly from")
