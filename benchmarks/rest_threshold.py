@@ -173,13 +173,13 @@ def _reduced(root: Path, threshold: float | None, window: float) -> pd.DataFrame
                                    saved_median=("saved", "median")).reset_index()
 
 
-def _f(x: float, nd: int = 3) -> str:
-    return "–" if pd.isna(x) else f"{x:+.{nd}f}"
-
-
 def _n(x: float, fmt: str) -> str:
     """``x`` in ``fmt``, or a dash where it is unknown (no stop)."""
     return "–" if pd.isna(x) else format(x, fmt)
+
+
+def _f(x: float, nd: int = 3) -> str:
+    return _n(x, f"+.{nd}f")
 
 
 def _short(run: str) -> str:

@@ -94,9 +94,11 @@ def differences(study: dict, factors: pd.DataFrame, results: Path) -> list[str]:
     if bias is not None:
         out.append(bias)
     point = calibrated_point_angle(results)
-    if point is not None and calibrated_table(study, factors) is None:  # else the calibrated values carry it
-        out.append(f"**The paper's calibrated point in YADE**: {point} (E, F, G = 0.26, 0.38, 0.08, the others "
-                   "at Table 2's middle levels).")
+    cal = calibrated_table(study, factors)
+    if point is not None and cal is None:  # else the calibrated values' sentence carries it
+        opt = PAPER["optimum"]
+        out.append(f"**The paper's calibrated point in YADE**: {point} ({', '.join(opt)} = "
+                   f"{', '.join(f'{v:g}' for v in opt.values())}, the others at Table 2's middle levels).")
     if res is not None:
         p = res["params"]
         if "fake" in str(res.get("yade_version", "")):
@@ -134,7 +136,6 @@ def differences(study: dict, factors: pd.DataFrame, results: Path) -> list[str]:
             out.append(f"The reduced model's terms differ from Table 8's: here {', '.join(sorted(ours_t))}; "
                        f"missing {', '.join(sorted(paper_t - ours_t)) or 'none'}, extra "
                        f"{', '.join(sorted(ours_t - paper_t)) or 'none'}.")
-    cal = calibrated_table(study, factors)
     if cal is not None:
         parts, below, above = [], [], []
         for _, row in cal[cal["how"] == "calibrated"].iterrows():

@@ -97,6 +97,11 @@ def _finals(trace: pd.DataFrame, final: Mapping[str, float] | None) -> dict[str,
     return out
 
 
+def _at_or_above(threshold: float, run_threshold: float | None) -> bool:
+    """``threshold`` is at or above the one the run stopped at (a relative 1e-9 for float noise)."""
+    return run_threshold is not None and threshold >= run_threshold * (1 - 1e-9)
+
+
 def rest_stop(trace: pd.DataFrame, threshold: float, window_s: float, *,
               final: Mapping[str, float] | None = None, final_t_s: float | None = None,
               final_wall_s: float | None = None, run_threshold: float | None = None,
@@ -186,7 +191,7 @@ def rest_stop(trace: pd.DataFrame, threshold: float, window_s: float, *,
             dev = abs(after[c].to_numpy(dtype=float) - fin[c]) if have else np.array([np.nan])
             out |= {f"{c}_stop": now, f"{c}_final": fin[c], f"{c}_dev": now - fin[c], f"{c}_dev_prev": prev - fin[c],
                     f"{c}_maxdev_after": float(np.nanmax(dev)) if np.isfinite(dev).any() else float("nan")}
-    elif run_threshold is not None and threshold >= run_threshold * (1 - 1e-9):
+    elif _at_or_above(threshold, run_threshold):
         out |= {"stopped": True, "stop_at": "run end", "rest_since_s": float("nan"), "stop_t_s": fin_t,
                 "stop_wall_s": fin_wall, "ke_norm_stop": float("nan")}
         for c in READINGS:
@@ -311,7 +316,7 @@ def choose_threshold(traces: Mapping[str, pd.DataFrame], candidates: Sequence[fl
             apex, flank = _judged(r, APEX, judge), _judged(r, FLANK, judge)
             r["apex_judged_deg"], r["flank_judged_deg"] = apex, flank
             own = run_thresholds.get(name)
-            r["judged"] = bool(r["stopped"] or own is None or thr >= own * (1 - 1e-9))
+            r["judged"] = bool(r["stopped"] or own is None or _at_or_above(thr, own))
             r["meets"] = bool(r["judged"] and r["stopped"] and apex <= apex_tol + 1e-12
                               and flank <= flank_tol + 1e-12)
             r["trace"] = name

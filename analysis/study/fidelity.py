@@ -312,14 +312,15 @@ def cost_ratio(runs: pd.DataFrame, study: str) -> pd.DataFrame:
         ref = sub[sub["group"] == STUDIES[study].reference].set_index("run_id")
         for group, g in sub[sub["group"] != STUDIES[study].reference].groupby("group", sort=False):
             g = g.set_index("run_id")
-            row: dict[str, Any] = {"point": point, "group": group}
+            paired = g.index.intersection(ref.index)
+            if paired.empty:
+                continue
+            row: dict[str, Any] = {"point": point, "group": group, "pairs": len(paired)}
             for c in COST_COLUMNS:
-                if c not in g or c not in ref:
-                    continue
-                r = (g[c].astype(float) / ref[c].astype(float)).dropna()
-                row |= {"pairs": len(r), f"{c}_median": r.median(), f"{c}_min": r.min(), f"{c}_max": r.max()}
-            if row.get("pairs"):
-                rows.append(row)
+                if c in g and c in ref:
+                    r = (g.loc[paired, c].astype(float) / ref.loc[paired, c].astype(float)).dropna()
+                    row |= {f"{c}_median": r.median(), f"{c}_min": r.min(), f"{c}_max": r.max()}
+            rows.append(row)
     return pd.DataFrame(rows)
 
 
